@@ -29,7 +29,8 @@ if(GRIDNAV_BUILD_PYTHON)
     bindings/module.cpp
     bindings/network.cpp
     bindings/integrator.cpp
-    bindings/ekf.cpp)
+    bindings/ekf.cpp
+    bindings/simd.cpp)
   target_link_libraries(_core PRIVATE gridnav::core)
   target_compile_definitions(_core PRIVATE GRIDNAV_VERSION="${PROJECT_VERSION}")
   install(TARGETS _core LIBRARY DESTINATION gridnav)

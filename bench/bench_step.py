@@ -1,7 +1,8 @@
 """Cost of one grid-cell network iteration: fft vs dense vs a plain NumPy transcription of the paper.
 
 Prints a Markdown table of microseconds per step.  At 30 x 30 (N = 900) it compares
-  * method="fft"    (C++, convolution over the offset group, O(N log N)),
+  * method="fft"    (C++, convolution over the offset group, O(N log N)), with the SIMD kernel set
+                     in use and with every other one this CPU can run (gridnav.simd_backends()),
   * method="dense"  (C++, explicit N x N weights rebuilt each step, O(N^2)),
   * NumPy           (the paper's equations vectorized: all pair offsets c_i - c_j + u, the
                      7-shift min, exp, then B = A @ W and A' = max(0, (1-tau) B + tau B / sum(A))),
@@ -20,6 +21,7 @@ import time
 
 import numpy as np
 
+import gridnav
 from gridnav import GridCellNetwork
 
 HALF_SQRT3 = math.sqrt(3.0) / 2.0
@@ -43,6 +45,18 @@ class NumpyPaperNetwork:
         W = self.I * np.exp(-d2 * self.inv_s2) - self.T
         B = self.A @ W
         self.A = np.maximum(0.0, (1.0 - self.tau) * B + self.tau * B / self.A.sum())
+
+
+def cpu_name() -> str:
+    """The CPU model from /proc/cpuinfo (Linux), else the platform's processor string."""
+    try:
+        with open("/proc/cpuinfo") as f:
+            for line in f:
+                if line.startswith("model name"):
+                    return line.split(":", 1)[1].strip()
+    except OSError:
+        pass
+    return platform.processor() or "unknown CPU"
 
 
 def summary(samples: list) -> tuple:
@@ -92,13 +106,23 @@ def main() -> None:
     # ratios use the min.
     rows = []
 
+    backend = gridnav.simd_backend()
     base = GridCellNetwork(nx=30, ny=30, method="fft")
     base.step_many(shifts(50))  # warm-up: caches, allocations
     t_fft = time_step_many(base, shifts(fast_steps, 1), repeats)
     n30 = 900
     nlogn_30 = n30 * math.log2(n30)
-    rows.append(("C++ fft, step_many", "30x30", n30, t_fft, 1.0, 1.0))
+    rows.append((f"C++ fft ({backend} kernels), step_many", "30x30", n30, t_fft, 1.0, 1.0))
     t_fft = t_fft[0]
+
+    # The other kernel sets this CPU can run (the portable "generic" one on an AVX2 machine).
+    for other in [name for name in gridnav.simd_backends() if name != backend]:
+        gridnav.set_simd_backend(other)
+        net = GridCellNetwork(nx=30, ny=30, method="fft")
+        net.step_many(shifts(50))
+        t = time_step_many(net, shifts(fast_steps, 1), repeats)
+        rows.append((f"C++ fft ({other} kernels), step_many", "30x30", n30, t, t[0] / t_fft, None))
+    gridnav.set_simd_backend(backend)
 
     per_call = GridCellNetwork(nx=30, ny=30, method="fft")
     t_fft_call = time_per_step(per_call.step, shifts(fast_steps, 2), repeats)
@@ -119,9 +143,9 @@ def main() -> None:
         t = time_step_many(net, shifts(n_steps, side), repeats)
         n = side * side
         normalized = (t[0] / (n * math.log2(n))) / (t_fft / nlogn_30)
-        rows.append(("C++ fft, step_many", f"{side}x{side}", n, t, t[0] / t_fft, normalized))
+        rows.append((f"C++ fft ({backend} kernels), step_many", f"{side}x{side}", n, t, t[0] / t_fft, normalized))
 
-    print(f"gridnav network step cost ({platform.machine()}, {platform.python_implementation()} "
+    print(f"gridnav network step cost ({cpu_name()}, {platform.machine()}, {platform.python_implementation()} "
           f"{platform.python_version()}, NumPy {np.__version__}; {repeats} repeats (slow paths fewer); "
           f"{'quick' if args.quick else 'full'} run)\n")
     print("| path | sheet | N | us / step (min) | us / step (median) | ratio to fft 30x30 "

@@ -6,12 +6,14 @@ namespace py = pybind11;
 void bind_network(py::module_& m);
 void bind_integrator(py::module_& m);
 void bind_ekf(py::module_& m);
+void bind_simd(py::module_& m);
 
 PYBIND11_MODULE(_core, m) {
   m.doc() = "gridnav C++ core: twisted-torus grid-cell network, bump decoder, path integrator, EKF baseline";
   bind_network(m);
   bind_integrator(m);
   bind_ekf(m);
+  bind_simd(m);
 #ifdef GRIDNAV_VERSION
   m.attr("__version__") = GRIDNAV_VERSION;
 #endif

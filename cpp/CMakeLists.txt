@@ -6,8 +6,16 @@ add_library(gridnav_core STATIC
   src/network.cpp
   src/decoder.cpp
   src/path_integrator.cpp
-  src/ekf.cpp)
+  src/ekf.cpp
+  src/simd/dispatch.cpp
+  src/simd/kernels_generic.cpp)
 add_library(gridnav::core ALIAS gridnav_core)
+# The SIMD kernels again, for AVX2 + FMA, chosen at run time when the CPU has them.
+if(CMAKE_SYSTEM_PROCESSOR MATCHES "^(x86_64|AMD64|amd64)$" AND CMAKE_CXX_COMPILER_ID MATCHES "GNU|Clang")
+  target_sources(gridnav_core PRIVATE src/simd/kernels_avx2.cpp)
+  set_source_files_properties(src/simd/kernels_avx2.cpp PROPERTIES COMPILE_OPTIONS "-mavx2;-mfma;-ffp-contract=fast")
+  target_compile_definitions(gridnav_core PRIVATE GRIDNAV_HAVE_AVX2=1)
+endif()
 target_include_directories(gridnav_core PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
   $<INSTALL_INTERFACE:include>)

@@ -7,12 +7,15 @@ Every network result is checked against a direct NumPy transcription of Guanella
 from __future__ import annotations
 
 import math
+import os
+import subprocess
 import sys
 import threading
 
 import numpy as np
 import pytest
 
+import gridnav
 from gridnav._core import GridCellNetwork, PathIntegrator, nearest_image
 
 HALF_SQRT3 = math.sqrt(3.0) / 2.0
@@ -171,6 +174,77 @@ def test_copy_is_independent():
     net.step((0.01, 0.0))
     assert twin.steps == 0 and net.steps == 1
     assert np.abs(net.activity - twin.activity).max() > 0
+
+
+def test_copy_outlives_the_original():
+    net, reference = GridCellNetwork(seed=3), GridCellNetwork(seed=3)
+    twin = net.copy()
+    del net
+    others = [GridCellNetwork(sigma=0.3, seed=k) for k in range(3)]  # reuse the freed memory
+    shifts = 0.02 * np.column_stack([np.cos(np.arange(50) * 0.1), np.sin(np.arange(50) * 0.1)])
+    twin.step_many(shifts)
+    reference.step_many(shifts)
+    np.testing.assert_array_equal(twin.activity, reference.activity)
+    assert len(others) == 3
+
+
+# ---------------------------------------------------------------------------------------------
+# SIMD kernel sets
+# ---------------------------------------------------------------------------------------------
+
+
+@pytest.fixture
+def restore_simd_backend():
+    yield
+    gridnav.set_simd_backend("auto")
+
+
+def test_simd_backends_compute_the_same_network_and_path(restore_simd_backend):
+    names = gridnav.simd_backends()
+    assert names[-1] == "generic" and gridnav.simd_backend() in names
+    rng = np.random.default_rng(5)
+    angle = rng.uniform(-np.pi, np.pi, 300)
+    shifts = 0.05 * np.sqrt(rng.uniform(0, 1, 300))[:, None] * np.column_stack([np.cos(angle), np.sin(angle)])
+    t = np.arange(400) * 0.1
+    velocities = np.column_stack([-0.2 * np.sin(t / 7.5), 0.2 * np.cos(t / 7.5)])
+    results = {}
+    for name in names:
+        gridnav.set_simd_backend(name)
+        assert gridnav.simd_backend() == name
+        net = GridCellNetwork(seed=2)
+        net.step_many(shifts)
+        pi = PathIntegrator(settle_steps=100)
+        results[name] = (net.activity, pi.run(velocities, 0.1))
+    activity, path = results["generic"]
+    for name, (other_activity, other_path) in results.items():
+        np.testing.assert_allclose(other_activity, activity, rtol=0, atol=1e-13, err_msg=name)
+        np.testing.assert_allclose(other_path, path, rtol=0, atol=1e-9, err_msg=name)
+
+
+def test_set_simd_backend_rejects_unknown_names(restore_simd_backend):
+    before = gridnav.simd_backend()
+    with pytest.raises(ValueError, match="'auto', 'avx2' or 'generic'"):
+        gridnav.set_simd_backend("sse9")
+    assert gridnav.simd_backend() == before
+    if "avx2" not in gridnav.simd_backends():
+        with pytest.raises(ValueError, match="not available"):
+            gridnav.set_simd_backend("avx2")
+
+
+@pytest.mark.parametrize("value, expected", [("generic", "generic"), ("auto", None), ("", None)])
+def test_gridnav_simd_environment_variable(value, expected):
+    env = dict(os.environ, GRIDNAV_SIMD=value)
+    out = subprocess.run([sys.executable, "-c", "import gridnav; print(gridnav.simd_backend())"], env=env,
+                         capture_output=True, text=True, check=True).stdout.strip()
+    assert out == (expected or gridnav.simd_backends()[0])
+
+
+def test_gridnav_simd_environment_variable_rejects_unknown_names():
+    env = dict(os.environ, GRIDNAV_SIMD="sse9")
+    proc = subprocess.run([sys.executable, "-c", "import gridnav; gridnav.GridCellNetwork().step((0, 0))"], env=env,
+                          capture_output=True, text=True)
+    assert proc.returncode != 0
+    assert "GRIDNAV_SIMD" in proc.stderr and "'auto', 'avx2' or 'generic'" in proc.stderr
 
 
 # ---------------------------------------------------------------------------------------------

@@ -7,7 +7,11 @@
 
 namespace gridnav {
 
-BumpDecoder::BumpDecoder(const SheetGeometry& sheet) : nx_(sheet.nx()), ny_(sheet.ny()) {
+BumpDecoder::BumpDecoder(const SheetGeometry& sheet, int xmajor_stride)
+    : nx_(sheet.nx()), ny_(sheet.ny()), xmajor_stride_(xmajor_stride) {
+  if (xmajor_stride != 0 && xmajor_stride < ny_)
+    throw std::invalid_argument("xmajor_stride must be 0 or >= ny = " + std::to_string(ny_) + ", got " +
+                                std::to_string(xmajor_stride));
   const int n = sheet.size();
   cos1_.resize(n); sin1_.resize(n); cos2_.resize(n); sin2_.resize(n);
   for (int l = 0; l < n; ++l) {
@@ -17,6 +21,26 @@ BumpDecoder::BumpDecoder(const SheetGeometry& sheet) : nx_(sheet.nx()), ny_(shee
     cos2_[l] = std::cos(2.0 * kPi * s.y());
     sin2_[l] = std::sin(2.0 * kPi * s.y());
   }
+  if (xmajor_stride_ > 0) {
+    const Eigen::Index size = static_cast<Eigen::Index>(nx_) * xmajor_stride_;
+    for (Eigen::VectorXd* t : {&xcos1_, &xsin1_, &xcos2_, &xsin2_}) t->setZero(size);
+    for (int iy = 0; iy < ny_; ++iy)
+      for (int ix = 0; ix < nx_; ++ix) {
+        const int l = iy * nx_ + ix, x = ix * xmajor_stride_ + iy;
+        xcos1_[x] = cos1_[l];
+        xsin1_[x] = sin1_[l];
+        xcos2_[x] = cos2_[l];
+        xsin2_[x] = sin2_[l];
+      }
+  }
+}
+
+Eigen::Vector2d BumpDecoder::phase_xmajor(const double* activity) const {
+  if (xmajor_stride_ <= 0) throw std::logic_error("phase_xmajor needs a decoder built with xmajor_stride > 0");
+  const Eigen::Map<const Eigen::VectorXd> a(activity, xcos1_.size());
+  const double phi1 = std::atan2(a.dot(xsin1_), a.dot(xcos1_));
+  const double phi2 = std::atan2(a.dot(xsin2_), a.dot(xcos2_));
+  return SheetGeometry::from_lattice({phi1 / (2.0 * kPi), phi2 / (2.0 * kPi)});
 }
 
 Eigen::Vector2d BumpDecoder::phase(const Eigen::Ref<const Eigen::VectorXd>& a) const {

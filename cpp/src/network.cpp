@@ -1,6 +1,7 @@
 #include "gridnav/network.hpp"
 
 #include "format.hpp"
+#include "simd/kernels.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -80,16 +81,16 @@ GridCellNetwork::GridCellNetwork(const NetworkParams& params)
   Eigen::VectorXd A(n);
   const double top = 1.0 / std::sqrt(static_cast<double>(n));
   for (int l = 0; l < n; ++l) A[l] = top * rng.next();
-  set_activity(A);
   next_.resize(n);
   if (params_.method == Method::kFft) {
-    z_re_.resize(n);
-    z_im_.resize(n);
-    conv_.resize(n);
+    const int size = fft_.buffer_size();
+    for (AlignedVector* b : {&next_x_, &kernel_, &z_re_, &z_im_, &p_re_, &p_im_}) b->assign(size, 0.0);
+    pair_mask_re_.assign(fft_.pair_stride(), 0.0);
+    pair_mask_im_.assign(fft_.pair_stride(), 0.0);
+    for (int iy = 0; iy < params_.ny; ++iy) (iy % 2 == 0 ? pair_mask_re_ : pair_mask_im_)[iy / 2] = 1.0;
     build_kernel_tables();
-    for (int k = 0; k < n; ++k)
-      if (fft_.negated(k) >= k) spectral_pairs_.emplace_back(k, fft_.negated(k));
   }
+  set_activity(A);
 }
 
 void GridCellNetwork::set_activity(const Eigen::Ref<const Eigen::VectorXd>& A) {
@@ -104,7 +105,33 @@ void GridCellNetwork::set_activity(const Eigen::Ref<const Eigen::VectorXd>& A) {
   const Eigen::VectorXd shape = A / peak;
   const double total = shape.sum();
   a_ = shape / total;
+  a_stale_ = false;
   log_s_ = std::log(peak) + std::log(total);
+  if (params_.method == Method::kFft) sync_xmajor();
+}
+
+void GridCellNetwork::sync_xmajor() {
+  const int nx = sheet_.nx(), ny = sheet_.ny(), ys = fft_.y_stride();
+  ax_.assign(fft_.buffer_size(), 0.0);
+  for (int iy = 0; iy < ny; ++iy)
+    for (int ix = 0; ix < nx; ++ix) ax_[static_cast<size_t>(ix) * ys + iy] = a_[iy * nx + ix];
+  ax_scale_ = 1.0;
+  a_sum_ = a_.sum();
+}
+
+const Eigen::VectorXd& GridCellNetwork::activity() const {
+  if (a_stale_) {
+    detail::kernels().transpose_scale(ax_.data(), sheet_.nx(), sheet_.ny(), fft_.y_stride(), ax_scale_, a_.data(),
+                                      sheet_.nx());
+    a_stale_ = false;
+  }
+  return a_;
+}
+
+const double* GridCellNetwork::activity_xmajor(int* stride) const {
+  if (params_.method != Method::kFft) return nullptr;
+  *stride = fft_.y_stride();
+  return ax_.data();
 }
 
 Eigen::VectorXd GridCellNetwork::literal_activity() const {
@@ -112,7 +139,7 @@ Eigen::VectorXd GridCellNetwork::literal_activity() const {
   if (!std::isfinite(s) || s == 0.0)
     throw std::overflow_error("the literal activity exp(log_scale) * a is not representable in double "
                               "precision (log_scale = " + fmt(log_s_) + "); use activity and log_scale");
-  return s * a_;
+  return s * activity();
 }
 
 Eigen::MatrixXd GridCellNetwork::weights(const Eigen::Vector2d& u) const {
@@ -132,8 +159,7 @@ Eigen::MatrixXd GridCellNetwork::weights(const Eigen::Vector2d& u) const {
 }
 
 void GridCellNetwork::build_kernel_tables() {
-  const int nx = sheet_.nx(), ny = sheet_.ny();
-  const int n = nx * ny;
+  const int nx = sheet_.nx(), ny = sheet_.ny(), ys = fft_.y_stride();
   const double inv_s2 = 1.0 / (params_.sigma * params_.sigma);
   image_classes_.clear();
   class_gauss_.clear();
@@ -142,7 +168,7 @@ void GridCellNetwork::build_kernel_tables() {
     for (size_t c = 0; c < image_classes_.size(); ++c)
       if (image_classes_[c] == std::make_pair(n1, n2)) return static_cast<int>(c);
     image_classes_.emplace_back(n1, n2);
-    class_gauss_.emplace_back(n, 0.0);
+    class_gauss_.emplace_back(fft_.buffer_size(), 0.0);
     return static_cast<int>(image_classes_.size() - 1);
   };
   // Offset f = (fx, fy) is j - i; the kernel needed is G(c_i - c_j + u), c_i - c_j = -f.
@@ -162,7 +188,7 @@ void GridCellNetwork::build_kernel_tables() {
       }
       for (const Image& im : images) {
         if (im.norm > nearest + 2.0 * kTableShift + 1e-12) continue;
-        class_gauss_[class_index(im.n1, im.n2)][fx * ny + fy] = std::exp(-im.norm * im.norm * inv_s2);
+        class_gauss_[class_index(im.n1, im.n2)][static_cast<size_t>(fx) * ys + fy] = std::exp(-im.norm * im.norm * inv_s2);
         worst_exponent = std::max(worst_exponent, im.norm * im.norm * inv_s2);
         worst_exponent = std::max(worst_exponent, 2.0 * (im.norm + 1.0) * kTableShift * inv_s2);
       }
@@ -171,28 +197,44 @@ void GridCellNetwork::build_kernel_tables() {
   // The factorized form multiplies tiny by huge numbers; use it only where no factor can
   // underflow or overflow (exponents well inside +-700).
   tables_ok_ = worst_exponent < 600.0;
-  best_.resize(n);
-  rx_.resize(nx);
-  ry_.resize(ny);
+  class_ptr_.assign(class_gauss_.size(), nullptr);
+  // Per row, runs of vectors (4 offsets) that need the same set of classes.
+  kernel_plan_.clear();
+  for (int fx = 0; fx < nx; ++fx) {
+    std::vector<std::pair<int, std::vector<int>>> runs;  // (first vector, classes)
+    for (int v = 0; v < ys / 4; ++v) {
+      std::vector<int> used;
+      for (size_t c = 0; c < class_gauss_.size(); ++c)
+        for (int i = 0; i < 4; ++i)
+          if (class_gauss_[c][static_cast<size_t>(fx) * ys + 4 * v + i] != 0.0) {
+            used.push_back(static_cast<int>(c));
+            break;
+          }
+      if (runs.empty() || runs.back().second != used) runs.emplace_back(v, used);
+    }
+    kernel_plan_.push_back(static_cast<int>(runs.size()));
+    for (size_t r = 0; r < runs.size(); ++r) {
+      const int end = r + 1 < runs.size() ? runs[r + 1].first : ys / 4;
+      kernel_plan_.push_back(4 * runs[r].first);
+      kernel_plan_.push_back(4 * end);
+      kernel_plan_.push_back(static_cast<int>(runs[r].second.size()));
+      for (int c : runs[r].second) kernel_plan_.push_back(c);
+    }
+  }
+  class_scale_.assign(image_classes_.size(), 0.0);
+  rx_.assign(nx, 0.0);
+  ry_.assign(ys, 0.0);  // stays 0 in the padding, so the kernel's padding is 0
 }
 
-void GridCellNetwork::compute_kernel_fft(const Eigen::Vector2d& u, double* kernel) const {
-  const int nx = sheet_.nx(), ny = sheet_.ny();
-  const int n = nx * ny;
+void GridCellNetwork::compute_kernel(const Eigen::Vector2d& u) {
+  const int nx = sheet_.nx(), ny = sheet_.ny(), ys = fft_.y_stride();
   const double inv_s2 = 1.0 / (params_.sigma * params_.sigma);
   if (tables_ok_ && u.norm() <= kTableShift) {
     const double lx = -2.0 * u.x() / nx * inv_s2;               // log px
     const double ly = -2.0 * kHalfSqrt3 * u.y() / ny * inv_s2;  // log py
-    double* best = best_.data();
     for (size_t c = 0; c < image_classes_.size(); ++c) {
       const auto [n1, n2] = image_classes_[c];
-      const double scale = std::exp(lx * (n1 * nx + n2 * (nx / 2)) + ly * (n2 * ny));
-      const double* g = class_gauss_[c].data();
-      if (c == 0) {
-        for (int f = 0; f < n; ++f) best[f] = g[f] * scale;
-      } else {
-        for (int f = 0; f < n; ++f) best[f] = std::max(best[f], g[f] * scale);
-      }
+      class_scale_[c] = std::exp(lx * (n1 * nx + n2 * (nx / 2)) + ly * (n2 * ny));
     }
     // px^-fx and py^-fy by repeated multiplication (relative rounding ~ nx ulp).
     const double step_x = std::exp(-lx), step_y = std::exp(-ly);
@@ -200,12 +242,9 @@ void GridCellNetwork::compute_kernel_fft(const Eigen::Vector2d& u, double* kerne
     for (int fx = 1; fx < nx; ++fx) rx_[fx] = rx_[fx - 1] * step_x;
     ry_[0] = 1.0;
     for (int fy = 1; fy < ny; ++fy) ry_[fy] = ry_[fy - 1] * step_y;
-    for (int fx = 0; fx < nx; ++fx) {
-      const double r = rx_[fx];
-      const double* b = best + fx * ny;
-      double* k = kernel + fx * ny;
-      for (int fy = 0; fy < ny; ++fy) k[fy] = b[fy] * r * ry_[fy];
-    }
+    for (size_t c = 0; c < class_gauss_.size(); ++c) class_ptr_[c] = class_gauss_[c].data();  // valid in copies too
+    detail::kernels().kernel_from_tables(class_ptr_.data(), class_scale_.data(), kernel_plan_.data(), rx_.data(),
+                                         ry_.data(), nx, ys, kernel_.data());
     return;
   }
   for (int fx = 0; fx < nx; ++fx) {
@@ -213,62 +252,55 @@ void GridCellNetwork::compute_kernel_fft(const Eigen::Vector2d& u, double* kerne
       const Eigen::Vector2d d(-static_cast<double>(fx) / nx + u.x(),
                               -kHalfSqrt3 * static_cast<double>(fy) / ny + u.y());
       const double dist2 = SheetGeometry::nearest_image(d).squaredNorm();
-      kernel[fx * ny + fy] = std::exp(-dist2 * inv_s2);
+      kernel_[static_cast<size_t>(fx) * ys + fy] = std::exp(-dist2 * inv_s2);
     }
   }
+}
+
+void GridCellNetwork::step_fft(const Eigen::Vector2d& u, double& total) {
+  // B_j = I sum_i a_i G(c_i - c_j + u) - T sum(a): a group convolution of a with the kernel.
+  // a (real) and the kernel (real) share one complex transform: z = a + i kernel, with a
+  // held as ax_ * ax_scale_ (the last step's relu output, not yet normalized).
+  const auto& k = detail::kernels();
+  const int nx = sheet_.nx(), ny = sheet_.ny();
+  compute_kernel(u);
+  fft_.forward_padded(ax_.data(), kernel_.data(), z_re_.data(), z_im_.data());
+  // Half spectrum of the product: 4 A(k) K(k) from Z(k) and Z(-k); ax_scale_ and the 1/4 folded in.
+  k.hermitian_product(z_re_.data(), z_im_.data(), nx, ny, fft_.x_stride(), 0.25 * ax_scale_, p_re_.data(),
+                      p_im_.data(), fft_.half_stride());
+  fft_.inverse_real_padded(p_re_.data(), p_im_.data(), z_re_.data(), z_im_.data());
+  total = k.relu_unpack(z_re_.data(), z_im_.data(), nx, fft_.pair_stride(), params_.I, params_.T * a_sum_,
+                        pair_mask_re_.data(), pair_mask_im_.data(), next_x_.data());
+  if (!(total > 0.0) || !std::isfinite(total)) return;  // the state stays as it was
+  ax_.swap(next_x_);
+  ax_scale_ = 1.0 / total;
+  a_sum_ = total * ax_scale_;
+  a_stale_ = true;  // activity() normalizes and transposes on demand
 }
 
 void GridCellNetwork::step(const Eigen::Vector2d& u) {
   if (!u.allFinite() || u.norm() > kMaxShift)
     throw std::invalid_argument("u must be finite with |u| <= " + fmt(kMaxShift) + " sheet units (one lattice period), got (" +
                                 fmt(u.x()) + ", " + fmt(u.y()) + ")");
-  const int nx = sheet_.nx(), ny = sheet_.ny();
-  const int n = nx * ny;
-  const double I = params_.I, T = params_.T;
   double total = 0.0;
-  Eigen::VectorXd& next = next_;
   if (params_.method == Method::kDense) {
     const Eigen::VectorXd B = weights(u).transpose() * a_;
-    for (int l = 0; l < n; ++l) {
-      next[l] = std::max(0.0, B[l]);
-      total += next[l];
+    for (int l = 0; l < sheet_.size(); ++l) {
+      next_[l] = std::max(0.0, B[l]);
+      total += next_[l];
     }
   } else {
-    // B_j = I sum_i a_i G(c_i - c_j + u) - T sum(a): a group convolution of a with the kernel.
-    // a (real) and the kernel (real) share one complex transform: z = a + i kernel.
-    compute_kernel_fft(u, z_im_.data());
-    for (int iy = 0; iy < ny; ++iy)
-      for (int ix = 0; ix < nx; ++ix) z_re_[ix * ny + iy] = a_[iy * nx + ix];
-    fft_.forward(z_re_.data(), z_im_.data());
-    // Separate the spectra (A(k) = (Z(k) + conj Z(-k))/2, K(k) = (Z(k) - conj Z(-k))/2i) and
-    // multiply; the product overwrites z, so work in conjugate pairs.
-    for (const auto& [k, kn] : spectral_pairs_) {
-      const double zr = z_re_[k], zi = z_im_[k], nr = z_re_[kn], ni = z_im_[kn];
-      const double ar = 0.5 * (zr + nr), ai = 0.5 * (zi - ni);  // A(k)
-      const double kr = 0.5 * (zi + ni), ki = 0.5 * (nr - zr);  // K(k)
-      const double pr = ar * kr - ai * ki, pi = ar * ki + ai * kr;
-      z_re_[k] = pr;
-      z_im_[k] = pi;
-      z_re_[kn] = pr;  // the product of real signals is Hermitian: P(-k) = conj P(k)
-      z_im_[kn] = kn == k ? pi : -pi;
-    }
-    fft_.inverse_real(z_re_.data(), z_im_.data(), conv_.data());
-    const double offset = T * a_.sum();
-    for (int ix = 0; ix < nx; ++ix) {
-      for (int iy = 0; iy < ny; ++iy) {
-        const double b = I * conv_[ix * ny + iy] - offset;
-        const double v = b > 0.0 ? b : 0.0;
-        next[iy * nx + ix] = v;
-        total += v;
-      }
-    }
+    step_fft(u, total);
   }
-  if (!(total > 0.0) || !std::isfinite(total))
+  if (!(total > 0.0) || !std::isfinite(total)) {
     throw std::runtime_error("grid-cell activity died out (every B_j <= 0) after " + std::to_string(steps_) +
                              " steps: inhibition T is too strong for I and sigma, or the activity was "
                              "set to a pattern the weights cannot sustain");
-  a_.swap(next);
-  a_ *= 1.0 / total;
+  }
+  if (params_.method == Method::kDense) {
+    a_.swap(next_);
+    a_ *= 1.0 / total;
+  }
   log_s_ = log_add_exp(log_one_minus_tau_ + log_s_, log_tau_) + std::log(total);
   ++steps_;
 }

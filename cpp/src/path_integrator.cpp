@@ -26,7 +26,8 @@ void IntegratorParams::validate() const {
 PathIntegrator::PathIntegrator(std::shared_ptr<GridCellNetwork> network, const IntegratorParams& params)
     : network_((params.validate(), std::move(network))),
       params_(params),
-      decoder_(network_ ? network_->sheet() : throw std::invalid_argument("network must not be null")) {
+      decoder_(network_ ? network_->sheet() : throw std::invalid_argument("network must not be null"),
+               xmajor_stride(*network_)) {
   const double c = std::cos(params_.beta), s = std::sin(params_.beta);
   Eigen::Matrix2d R_beta;
   R_beta << c, -s, s, c;
@@ -38,7 +39,19 @@ PathIntegrator::PathIntegrator(std::shared_ptr<GridCellNetwork> network, const I
     throw std::runtime_error("the network did not settle into a single bump after " +
                              std::to_string(network_->steps()) + " steps (found " + std::to_string(bumps) +
                              " groups above half the peak): increase settle_steps or change sigma/seed");
-  phase_ = decoder_.phase(network_->activity());
+  phase_ = bump_phase();
+}
+
+int PathIntegrator::xmajor_stride(const GridCellNetwork& network) {
+  int stride = 0;
+  return network.activity_xmajor(&stride) ? stride : 0;
+}
+
+Eigen::Vector2d PathIntegrator::bump_phase() const {
+  // Straight from the network's own layout: no transpose per step.
+  int stride = 0;
+  if (const double* ax = network_->activity_xmajor(&stride)) return decoder_.phase_xmajor(ax);
+  return decoder_.phase(network_->activity());
 }
 
 int PathIntegrator::substeps_for(const Eigen::Vector2d& u) const {
@@ -63,7 +76,7 @@ const Eigen::Vector2d& PathIntegrator::update(double vx, double vy, double dt) {
   Eigen::Vector2d moved = Eigen::Vector2d::Zero();
   for (int k = 0; k < substeps; ++k) {
     network_->step(u_step);
-    const Eigen::Vector2d p = decoder_.phase(network_->activity());
+    const Eigen::Vector2d p = bump_phase();
     moved += BumpDecoder::displacement(phase_, p);
     phase_ = p;
   }
@@ -108,7 +121,7 @@ Eigen::Matrix<double, Eigen::Dynamic, 2, Eigen::RowMajor> PathIntegrator::run(
 void PathIntegrator::reset(const Eigen::Vector2d& position) {
   if (!position.allFinite()) throw std::invalid_argument("position must be finite");
   position_ = position;
-  phase_ = decoder_.phase(network_->activity());
+  phase_ = bump_phase();
 }
 
 }  // namespace gridnav

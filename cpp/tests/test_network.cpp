@@ -1,12 +1,16 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <memory>
 #include <random>
 #include <stdexcept>
+#include <string>
+#include <tuple>
 #include <vector>
 
 #include "gridnav/decoder.hpp"
 #include "gridnav/network.hpp"
+#include "gridnav/simd.hpp"
 
 using namespace gridnav;
 
@@ -21,12 +25,16 @@ NetworkParams params(int nx, int ny, Method method = Method::kFft) {
 }  // namespace
 
 struct FastVsDenseCase { int nx, ny, steps; };
-class FastVsDense : public ::testing::TestWithParam<FastVsDenseCase> {};
+class FastVsDense : public ::testing::TestWithParam<std::tuple<FastVsDenseCase, std::string>> {
+ protected:
+  void SetUp() override { set_simd_backend(std::get<1>(GetParam())); }
+  void TearDown() override { set_simd_backend("auto"); }
+};
 
-// The FFT path against the dense N x N oracle, random |u| <= 0.05 (some above the kernel
-// table radius would need |u| > 0.15, covered separately below).
+// The FFT path (each SIMD kernel set) against the dense N x N oracle, random |u| <= 0.05 (some
+// above the kernel table radius would need |u| > 0.15, covered separately below).
 TEST_P(FastVsDense, NormalizedActivityAgrees) {
-  const auto c = GetParam();
+  const auto c = std::get<0>(GetParam());
   GridCellNetwork fast(params(c.nx, c.ny)), dense(params(c.nx, c.ny, Method::kDense));
   std::mt19937_64 rng(42);
   std::uniform_real_distribution<double> radius(0.0, 0.05), angle(-kPi, kPi);
@@ -42,10 +50,11 @@ TEST_P(FastVsDense, NormalizedActivityAgrees) {
   EXPECT_NEAR(fast.log_scale(), dense.log_scale(), 1e-9 * std::abs(dense.log_scale()));
 }
 INSTANTIATE_TEST_SUITE_P(Sizes, FastVsDense,
-                         ::testing::Values(FastVsDenseCase{16, 16, 500}, FastVsDenseCase{30, 30, 60},
-                                           FastVsDenseCase{10, 14, 500}));
+                         ::testing::Combine(::testing::Values(FastVsDenseCase{16, 16, 500}, FastVsDenseCase{30, 30, 60},
+                                                              FastVsDenseCase{10, 14, 500}, FastVsDenseCase{20, 9, 300}),
+                                            ::testing::ValuesIn(simd_backends())));
 
-TEST(FastVsDense, LargeShiftsUseExactKernelPath) {
+TEST(FastVsDenseExactKernel, LargeShiftsUseExactKernelPath) {
   GridCellNetwork fast(params(12, 12)), dense(params(12, 12, Method::kDense));
   for (const Eigen::Vector2d u : {Eigen::Vector2d(0.2, -0.1), Eigen::Vector2d(-0.45, 0.3), Eigen::Vector2d(0.0, 0.16)}) {
     fast.step(u);
@@ -159,4 +168,45 @@ TEST(Network, HugeFiniteActivityAndShiftsAreHandled) {
   EXPECT_THROW(net.step(Eigen::Vector2d(1e300, 0.0)), std::invalid_argument);
   EXPECT_THROW(net.step(Eigen::Vector2d(0.8, 0.8)), std::invalid_argument);
   net.step(Eigen::Vector2d(0.7, 0.0));  // within one lattice period: accepted
+}
+
+// The FFT method keeps pointers into its own tables; a copy must not use the original's.
+TEST(Network, CopyOutlivesTheOriginal) {
+  auto original = std::make_unique<GridCellNetwork>(params(30, 30));
+  GridCellNetwork reference(params(30, 30));
+  for (int k = 0; k < 20; ++k) {
+    original->step({0.01, 0.0});
+    reference.step({0.01, 0.0});
+  }
+  GridCellNetwork copy(*original);
+  original.reset();
+  NetworkParams other = params(30, 30);
+  other.sigma = 0.3;
+  std::vector<std::unique_ptr<GridCellNetwork>> reuse;  // likely to land in the freed memory
+  for (int k = 0; k < 3; ++k) reuse.push_back(std::make_unique<GridCellNetwork>(other));
+  for (int k = 0; k < 50; ++k) {
+    const Eigen::Vector2d u(0.02 * std::cos(0.1 * k), 0.02 * std::sin(0.1 * k));
+    copy.step(u);
+    reference.step(u);
+  }
+  EXPECT_EQ((copy.activity() - reference.activity()).cwiseAbs().maxCoeff(), 0.0);
+  EXPECT_EQ(copy.log_scale(), reference.log_scale());
+}
+
+// Every kernel set computes the same network to rounding.
+TEST(Network, SimdBackendsAgree) {
+  std::vector<Eigen::VectorXd> results;
+  for (const std::string& backend : simd_backends()) {
+    set_simd_backend(backend);
+    GridCellNetwork net(params(30, 30));
+    std::mt19937_64 rng(7);
+    std::uniform_real_distribution<double> radius(0.0, 0.05), angle(-kPi, kPi);
+    for (int k = 0; k < 400; ++k) {
+      const double r = radius(rng), a = angle(rng);
+      net.step({r * std::cos(a), r * std::sin(a)});
+    }
+    results.push_back(net.activity());
+  }
+  set_simd_backend("auto");
+  for (size_t b = 1; b < results.size(); ++b) EXPECT_LT((results[b] - results[0]).cwiseAbs().maxCoeff(), 1e-13);
 }

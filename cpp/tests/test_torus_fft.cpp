@@ -3,45 +3,94 @@
 #include <cmath>
 #include <complex>
 #include <random>
+#include <stdexcept>
+#include <string>
+#include <tuple>
 #include <vector>
 
 #include "gridnav/sheet.hpp"
+#include "gridnav/simd.hpp"
 #include "gridnav/torus_fft.hpp"
 
 using gridnav::BatchedFft;
 using gridnav::TwistedTorusFft;
 
-class BatchedFftVsNaive : public ::testing::TestWithParam<int> {};
+namespace {
 
-TEST_P(BatchedFftVsNaive, MatchesDirectDft) {
-  const int n = GetParam();
-  const int batch = 5;
+// Runs a test body once per kernel set this CPU supports ("avx2" and "generic" on x86-64).
+class PerBackend {
+ public:
+  explicit PerBackend(const std::string& name) { gridnav::set_simd_backend(name); }
+  ~PerBackend() { gridnav::set_simd_backend("auto"); }
+};
+
+// Direct DFT of `batch` interleaved signals (element k of signal b at k * batch + b) against
+// BatchedFft::transform, both directions.
+void expect_matches_direct_dft(int n, int batch, std::uint64_t seed) {
   BatchedFft fft(n);
-  std::mt19937_64 rng(n);
+  std::mt19937_64 rng(seed);
   std::normal_distribution<double> g;
-  std::vector<double> re(n * batch), im(n * batch), wr(n * batch), wi(n * batch);
+  std::vector<double> re(static_cast<size_t>(n) * batch), im(re.size());
   for (auto& x : re) x = g(rng);
   for (auto& x : im) x = g(rng);
   for (int sign : {-1, 1}) {
     std::vector<double> r = re, i = im;
-    const bool in_work = fft.transform(r.data(), i.data(), batch, sign, wr.data(), wi.data());
-    if (in_work) { r = wr; i = wi; }
+    fft.transform(r.data(), i.data(), batch, sign);
+    double worst = 0.0;
     for (int b = 0; b < batch; ++b)
       for (int k = 0; k < n; ++k) {
         std::complex<double> acc = 0.0;
         for (int j = 0; j < n; ++j)
           acc += std::complex<double>(re[j * batch + b], im[j * batch + b]) *
                  std::polar(1.0, sign * 2.0 * gridnav::kPi * j * k / n);
-        EXPECT_NEAR(r[k * batch + b], acc.real(), 1e-10 * n);
-        EXPECT_NEAR(i[k * batch + b], acc.imag(), 1e-10 * n);
+        worst = std::max(worst, std::abs(acc - std::complex<double>(r[k * batch + b], i[k * batch + b])));
       }
+    EXPECT_LT(worst, 1e-12 * n) << "n = " << n << ", batch = " << batch << ", sign = " << sign << ", backend "
+                                << gridnav::simd_backend();
   }
 }
+
+}  // namespace
+
+class BatchedFftVsNaive : public ::testing::TestWithParam<std::tuple<int, std::string>> {};
+
+TEST_P(BatchedFftVsNaive, MatchesDirectDft) {
+  const auto [n, backend] = GetParam();
+  PerBackend use(backend);
+  expect_matches_direct_dft(n, 5, n);
+}
+
+// Every (length, row stride) with a fixed-length kernel (kernels_impl.inl) and its neighbours,
+// which take the general staged path.
+TEST(BatchedFft, FixedLengthKernelsMatchDirectDft) {
+  for (const std::string& backend : gridnav::simd_backends()) {
+    PerBackend use(backend);
+    for (int n : {16, 20, 24, 30, 32, 40, 48, 60, 64})
+      for (int vectors = 1; vectors <= 16; ++vectors) expect_matches_direct_dft(n, 4 * vectors - 1, 31 * n + vectors);
+  }
+}
+
+TEST(Simd, BackendsCanBeSelectedAndBadNamesAreRejected) {
+  const std::vector<std::string> names = gridnav::simd_backends();
+  ASSERT_FALSE(names.empty());
+  EXPECT_EQ(names.back(), "generic");
+  for (const std::string& name : names) {
+    gridnav::set_simd_backend(name);
+    EXPECT_EQ(gridnav::simd_backend(), name);
+  }
+  gridnav::set_simd_backend("auto");
+  EXPECT_EQ(gridnav::simd_backend(), names.front());
+  EXPECT_THROW(gridnav::set_simd_backend("sse9"), std::invalid_argument);
+  EXPECT_EQ(gridnav::simd_backend(), names.front());
+}
+
 INSTANTIATE_TEST_SUITE_P(Lengths, BatchedFftVsNaive,
-                         ::testing::Values(1, 2, 3, 4, 5, 6, 7, 8, 12, 13, 16, 30, 45, 49, 60, 64, 77, 128));
+                         ::testing::Combine(::testing::Values(1, 2, 3, 4, 5, 6, 7, 8, 12, 13, 16, 18, 30, 36, 45, 49,
+                                                              60, 64, 77, 128),
+                                            ::testing::ValuesIn(gridnav::simd_backends())));
 
 struct TorusSize { int nx, ny; };
-class TwistedConvolution : public ::testing::TestWithParam<TorusSize> {};
+class TwistedConvolution : public ::testing::TestWithParam<std::tuple<TorusSize, std::string>> {};
 
 // Direct convolution over the offset group Z^2 / <(nx, 0), (nx/2, ny)>.
 static int group_add(int nx, int ny, int ax, int ay, int bx, int by) {
@@ -52,7 +101,8 @@ static int group_add(int nx, int ny, int ax, int ay, int bx, int by) {
 }
 
 TEST_P(TwistedConvolution, SpectralProductEqualsGroupConvolution) {
-  const auto [nx, ny] = GetParam();
+  const auto [nx, ny] = std::get<0>(GetParam());
+  PerBackend use(std::get<1>(GetParam()));
   const int n = nx * ny;
   TwistedTorusFft fft(nx, ny);
   std::mt19937_64 rng(nx * 100 + ny);
@@ -85,11 +135,14 @@ TEST_P(TwistedConvolution, SpectralProductEqualsGroupConvolution) {
   }
 }
 INSTANTIATE_TEST_SUITE_P(Sizes, TwistedConvolution,
-                         ::testing::Values(TorusSize{4, 4}, TorusSize{6, 5}, TorusSize{8, 6}, TorusSize{10, 7},
-                                           TorusSize{12, 12}, TorusSize{30, 30}, TorusSize{8, 9}));
+                         ::testing::Combine(::testing::Values(TorusSize{4, 4}, TorusSize{6, 5}, TorusSize{8, 6},
+                                                              TorusSize{10, 7}, TorusSize{12, 12}, TorusSize{30, 30},
+                                                              TorusSize{8, 9}, TorusSize{32, 20}, TorusSize{20, 9}),
+                                            ::testing::ValuesIn(gridnav::simd_backends())));
 
 TEST_P(TwistedConvolution, RealInverseEqualsComplexInverseForHermitianSpectra) {
-  const auto [nx, ny] = GetParam();
+  const auto [nx, ny] = std::get<0>(GetParam());
+  PerBackend use(std::get<1>(GetParam()));
   const int n = nx * ny;
   TwistedTorusFft fft(nx, ny);
   std::mt19937_64 rng(nx * 7 + ny);

@@ -11,6 +11,9 @@ from ._core import (
     distance_exact,
     distance_guanella7,
     nearest_image,
+    set_simd_backend,
+    simd_backend,
+    simd_backends,
 )
 from ._core import __version__
 
@@ -21,5 +24,8 @@ __all__ = [
     "distance_exact",
     "distance_guanella7",
     "nearest_image",
+    "set_simd_backend",
+    "simd_backend",
+    "simd_backends",
     "__version__",
 ]

@@ -24,6 +24,18 @@ def distance_exact(d: ArrayLike) -> float:
 def distance_guanella7(d: ArrayLike) -> float:
     """Guanella 2007's 7-shift distance min_k ||d + s_k|| for d (2,) (sheet units)."""
 
+def simd_backends() -> list[str]:
+    """Kernel sets this build can run on this CPU, fastest first: ['avx2', 'generic'] or ['generic']."""
+
+def simd_backend() -> str:
+    """The kernel set in use (chosen at first use from $GRIDNAV_SIMD; default 'auto' = the fastest)."""
+
+def set_simd_backend(name: Literal["auto", "avx2", "generic"]) -> None:
+    """Select the kernel set for the whole process (the sets differ by rounding only, ~1e-16).
+
+    Raises ValueError for an unknown name or one this CPU cannot run.  Call it while no network is stepping.
+    """
+
 class GridCellNetwork:
     """Twisted-torus continuous attractor network (Guanella et al. 2007), N = nx * ny rate cells.
 

@@ -12,10 +12,15 @@ namespace gridnav {
 // For a single bump the phase has sub-cell precision (peak picking would quantize to 1/nx).
 class BumpDecoder {
  public:
-  explicit BumpDecoder(const SheetGeometry& sheet);
+  // xmajor_stride > 0 also prepares phase_xmajor() for activities stored x-major with that
+  // row stride (GridCellNetwork::activity_xmajor).
+  explicit BumpDecoder(const SheetGeometry& sheet, int xmajor_stride = 0);
 
   // Bump phase p on the sheet (sheet units), a representative in the fundamental parallelogram.
   Eigen::Vector2d phase(const Eigen::Ref<const Eigen::VectorXd>& activity) const;
+  // The same from any positive multiple of the activity stored x-major, (ix, iy) at
+  // ix * xmajor_stride + iy (padding entries ignored).  Needs xmajor_stride in the constructor.
+  Eigen::Vector2d phase_xmajor(const double* activity) const;
   // |population vector| / sum(a) along b1 and b2: near 1 for a narrow bump, small for
   // several bumps or a flat pattern.
   Eigen::Vector2d coherence(const Eigen::Ref<const Eigen::VectorXd>& activity) const;
@@ -26,8 +31,9 @@ class BumpDecoder {
   int bump_count(const Eigen::Ref<const Eigen::VectorXd>& activity, double threshold = 0.5) const;
 
  private:
-  int nx_, ny_;
+  int nx_, ny_, xmajor_stride_;
   Eigen::VectorXd cos1_, sin1_, cos2_, sin2_;
+  Eigen::VectorXd xcos1_, xsin1_, xcos2_, xsin2_;  // x-major with padding 0
 };
 
 }  // namespace gridnav

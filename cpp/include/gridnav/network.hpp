@@ -9,6 +9,7 @@
 #include <Eigen/Core>
 
 #include "gridnav/sheet.hpp"
+#include "gridnav/simd.hpp"
 #include "gridnav/torus_fft.hpp"
 
 namespace gridnav {
@@ -62,8 +63,12 @@ class GridCellNetwork {
   int size() const { return sheet_.size(); }
   long steps() const { return steps_; }
 
-  // Normalized activity a, (N,), flat index iy * nx + ix, sums to 1.
-  const Eigen::VectorXd& activity() const { return a_; }
+  // Normalized activity a, (N,), flat index iy * nx + ix, sums to 1.  The FFT method keeps its
+  // state in its own layout and fills this vector when it is asked for (one pass over N).
+  const Eigen::VectorXd& activity() const;
+  // The FFT method's state in x-major order, (ix, iy) at ix * stride + iy, proportional to the
+  // activity (for decoders that need only its shape); nullptr for the dense method.
+  const double* activity_xmajor(int* stride) const;
   double log_scale() const { return log_s_; }
   // exp(log_scale) * a; throws std::overflow_error when the scale is not representable.
   Eigen::VectorXd literal_activity() const;
@@ -81,22 +86,30 @@ class GridCellNetwork {
   static constexpr double kMaxShift = 1.0;
 
  private:
-  void compute_kernel_fft(const Eigen::Vector2d& u, double* kernel_xmajor) const;
+  void compute_kernel(const Eigen::Vector2d& u);  // into kernel_
   void build_kernel_tables();
 
   NetworkParams params_;
   SheetGeometry sheet_;
-  Eigen::VectorXd a_;
+  mutable Eigen::VectorXd a_;
+  mutable bool a_stale_ = false;  // a_ lags behind ax_ (FFT method)
   double log_s_ = 0.0;
   long steps_ = 0;
   double log_one_minus_tau_, log_tau_;
 
-  // FFT method.
+  // FFT method, in the padded layouts of TwistedTorusFft (x-major spatial, row stride ys).
+  void step_fft(const Eigen::Vector2d& u, double& total);
+  void sync_xmajor();  // ax_ from a_ after set_activity
+
   TwistedTorusFft fft_;
-  std::vector<double> z_re_, z_im_;  // a + i kernel, then their spectra, then the product
-  std::vector<double> conv_;         // (a * kernel), x-major
-  std::vector<std::pair<int, int>> spectral_pairs_;  // (k, -k) with k <= -k
-  Eigen::VectorXd next_;                              // scratch for the next activity
+  AlignedVector ax_;       // relu output of the last step, x-major; a = ax_ * ax_scale_
+  double ax_scale_ = 1.0;
+  AlignedVector next_x_;   // the next relu output, swapped in only when the step succeeds
+  double a_sum_ = 1.0;     // sum(a) = sum(ax_) ax_scale_ (1 up to rounding)
+  AlignedVector kernel_;   // G(c_i - c_j + u) over offsets, x-major
+  AlignedVector z_re_, z_im_, p_re_, p_im_;  // spectrum (then the row pairs), half product
+  AlignedVector pair_mask_re_, pair_mask_im_;  // 1 where row 2r (2r + 1) exists, 0 in the padding
+  Eigen::VectorXd next_;    // scratch for the dense method
   // Kernel tables.  The image d = -f + n1 a1 + n2 a2 of offset f = (fx, fy) has coordinates
   // (kx/nx, sqrt(3)/2 ky/ny) with kx = -fx + n1 nx + n2 nx/2, ky = -fy + n2 ny, so
   //   exp(-|d + u|^2/sigma^2) = exp(-|d|^2/sigma^2) px^kx py^ky exp(-|u|^2/sigma^2)
@@ -104,11 +117,14 @@ class GridCellNetwork {
   // for the image class c = (n1, n2).  For |u| <= kTableShift the nearest image of d + u is one
   // of the classes whose table entry is non-zero, so the kernel is a max over a few dense,
   // vectorizable products.  class_gauss_[c] holds E_c over x-major offsets (0 where image c of
-  // that offset cannot be the nearest).
+  // that offset cannot be the nearest, and in the padding).
   bool tables_ok_ = false;
   std::vector<std::pair<int, int>> image_classes_;  // (n1, n2)
-  std::vector<std::vector<double>> class_gauss_;
-  mutable std::vector<double> best_, rx_, ry_;
+  std::vector<AlignedVector> class_gauss_;
+  std::vector<const double*> class_ptr_;
+  std::vector<int> kernel_plan_;  // per row, runs of entries needing the same classes (kernels.hpp)
+  std::vector<double> class_scale_, rx_;
+  AlignedVector ry_;
 };
 
 }  // namespace gridnav

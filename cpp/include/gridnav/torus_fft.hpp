@@ -5,48 +5,77 @@
 // transform is an ordinary FFT along x, a twiddle exp(i pi kx iy / ny), and an FFT along y.
 // Convolution over the group then becomes a pointwise product of spectra, exactly.
 //
-// The 1-D transforms are our own batched mixed-radix Stockham FFT: every butterfly works on a
-// whole row of the sheet at once, so the inner loops are long, contiguous and vectorize, which
-// is what makes 30 x 30 transforms fast (a 30-point complex FFT alone is too short to amortize
-// a general library's per-call overhead).
+// The 1-D transforms are our own batched mixed-radix Stockham FFT: every butterfly works on
+// four signals at once (one SIMD vector), so a 30-point transform of 32 signals is a few
+// hundred vector instructions with no per-call overhead; the loops are compiled for the
+// baseline instruction set and for AVX2 + FMA and chosen at run time (gridnav/simd.hpp).
 #pragma once
 
-#include <complex>
+#include <cstddef>
+#include <new>
 #include <vector>
 
 namespace gridnav {
 
-// Unnormalized complex DFT of length n applied to `batch` interleaved signals.  Element k of
-// signal b is at index k * batch + b, real and imaginary parts in separate arrays.
+// 64-byte aligned storage for the SIMD loops.
+template <class T>
+struct AlignedAllocator {
+  using value_type = T;
+  AlignedAllocator() = default;
+  template <class U>
+  AlignedAllocator(const AlignedAllocator<U>&) {}
+  T* allocate(std::size_t n) { return static_cast<T*>(::operator new(n * sizeof(T), std::align_val_t(64))); }
+  void deallocate(T* p, std::size_t) { ::operator delete(p, std::align_val_t(64)); }
+  template <class U>
+  bool operator==(const AlignedAllocator<U>&) const { return true; }
+  template <class U>
+  bool operator!=(const AlignedAllocator<U>&) const { return false; }
+};
+using AlignedVector = std::vector<double, AlignedAllocator<double>>;
+
+// Unnormalized complex DFT of length n applied to a batch of signals.
 class BatchedFft {
  public:
   explicit BatchedFft(int n);
   int size() const { return n_; }
   const std::vector<int>& radices() const { return radices_; }
 
-  // sign = -1: X_k = sum_j x_j exp(-2 pi i jk/n);  sign = +1: the inverse without 1/n.
-  // work_re, work_im: scratch of n * batch doubles.  Returns true when the result was left in
-  // the work arrays (odd number of stages), false when it is in re, im: callers read it from
-  // there instead of paying for a copy.
-  bool transform(double* re, double* im, int batch, int sign, double* work_re,
-                 double* work_im) const;
+  // In place on `batch` signals, element k of signal b at k * batch + b, real and imaginary
+  // parts in separate arrays.  sign = -1: X_k = sum_j x_j exp(-2 pi i jk/n); +1: the inverse
+  // without 1/n.  Convenient, not fast: it copies into the padded layout below.
+  void transform(double* re, double* im, int batch, int sign) const;
+
+  // The fast form: 4 * nvec signals, element k of signal b at k * 4 nvec + b, from src into dst
+  // (n * 4 nvec doubles each, plus 8 readable past the end).  scratch (same size) is
+  // clobbered; src is only read and must not alias dst or scratch.
+  void transform_padded(const double* src_re, const double* src_im, double* dst_re, double* dst_im,
+                        double* scratch_re, double* scratch_im, int nvec, int sign) const;
 
  private:
   int n_;
   std::vector<int> radices_;
-  // twiddles_[stage][jm * R + r] = exp(-2 pi i r jm / (Ns R)) for the forward transform.
-  std::vector<std::vector<std::complex<double>>> twiddles_;
-  std::vector<std::vector<std::complex<double>>> roots_;  // exp(-2 pi i q / R), generic radices
+  std::vector<std::vector<double>> tw_re_, tw_im_, root_re_, root_im_;
 };
 
 // Forward and inverse transforms over the twisted-torus offset group.
-// Spatial layout ("x-major"): element (ix, iy) at ix * ny + iy.
-// Spectral layout: element (kx, m) at m * nx + kx.
+//
+// Unpadded layouts (forward, inverse, inverse_real): spatial "x-major", (ix, iy) at ix * ny + iy;
+// spectral (kx, m) at m * nx + kx.
+// Padded layouts (the *_padded calls the network uses): spatial (ix, iy) at ix * y_stride() + iy;
+// spectral (kx, m) at m * x_stride() + kx; the half spectrum kx <= nx/2 of a real signal at
+// m * half_stride() + kx; row pairs of a real signal, (ix, r) = x(ix, 2r) + i x(ix, 2r + 1), at
+// ix * pair_stride() + r.  Padding entries of inputs must be finite; every padded buffer holds
+// buffer_size() doubles.
 class TwistedTorusFft {
  public:
   TwistedTorusFft(int nx, int ny);
   int nx() const { return nx_; }
   int ny() const { return ny_; }
+  int x_stride() const { return xs_; }
+  int y_stride() const { return ys_; }
+  int half_stride() const { return hs_; }
+  int pair_stride() const { return ys_ / 2; }
+  int buffer_size() const { return buffer_size_; }
 
   // In place on re, im (nx * ny each): spatial x-major in, spectral out.
   void forward(double* re, double* im) const;
@@ -54,18 +83,26 @@ class TwistedTorusFft {
   void inverse(double* re, double* im) const;
   // Inverse of a Hermitian spectrum (the transform of a real signal), about half the work of
   // inverse(): only the columns kx <= nx/2 are transformed along y, and pairs of real rows share
-  // one complex transform along x.  re, im: spectral, left as scratch; out: spatial x-major.
-  void inverse_real(double* re, double* im, double* out) const;
-  // Spectral index of the character -k (the complex conjugate character).
+  // one complex transform along x.  re, im: spectral (only kx <= nx/2 read); out: spatial
+  // x-major.
+  void inverse_real(const double* re, const double* im, double* out) const;
+
+  // forward() from padded spatial (in_re, in_im) to padded spectral (out_re, out_im).
+  void forward_padded(const double* in_re, const double* in_im, double* out_re, double* out_im) const;
+  // inverse_real() from the padded half spectrum to the padded row pairs (q_re, q_im), 1/N included.
+  // Inputs and outputs of the *_padded calls must not alias each other.
+  void inverse_real_padded(const double* half_re, const double* half_im, double* q_re, double* q_im) const;
+
+  // Spectral index (unpadded) of the character -k (the complex conjugate character).
   int negated(int k) const { return negated_[k]; }
 
  private:
-  int nx_, ny_;
+  int nx_, ny_, xs_, ys_, hs_, buffer_size_;
   BatchedFft fft_x_, fft_y_;
-  std::vector<double> twiddle_re_, twiddle_im_;  // exp(+i pi kx iy / ny) at kx * ny + iy
+  AlignedVector tw_fwd_re_, tw_fwd_im_;  // exp(+i pi kx iy / ny) at iy * xs + kx, 0 in the padding
+  AlignedVector tw_inv_re_, tw_inv_im_;  // exp(-i pi kx iy / ny) / N at kx * ys + iy, 0 in the padding
   std::vector<int> negated_;
-  BatchedFft fft_x_pairs_;  // same length as fft_x_; used with batch (ny + 1) / 2
-  mutable std::vector<double> work_re_, work_im_, tmp_re_, tmp_im_;
+  mutable AlignedVector w0_re_, w0_im_, w1_re_, w1_im_;  // scratch, reused so the working set stays small
 };
 
 }  // namespace gridnav
