@@ -128,6 +128,17 @@ def main() -> None:
     t_fft_call = time_per_step(per_call.step, shifts(fast_steps, 2), repeats)
     rows.append(("C++ fft, step() from Python", "30x30", n30, t_fft_call, t_fft_call[0] / t_fft, None))
 
+    integrator = gridnav.PathIntegrator()  # default 30 x 30 network; each update is one network step
+    t_axis = np.arange(fast_steps) * 0.1
+    velocities = np.column_stack([-0.2 * np.sin(t_axis / 7.5), 0.2 * np.cos(t_axis / 7.5)])  # 0.2 m/s circle, 10 Hz
+    samples = []
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        integrator.run(velocities, 0.1)
+        samples.append((time.perf_counter() - t0) / fast_steps)
+    t_pi = summary(samples)
+    rows.append(("C++ PathIntegrator.run (step + decode)", "30x30", n30, t_pi, t_pi[0] / t_fft, None))
+
     dense = GridCellNetwork(nx=30, ny=30, method="dense")
     t_dense = time_step_many(dense, shifts(slow_steps, 3), max(3, repeats // 2))
     rows.append(("C++ dense (weights rebuilt per step)", "30x30", n30, t_dense, t_dense[0] / t_fft, None))

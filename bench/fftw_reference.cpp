@@ -1,8 +1,12 @@
 // Reference timing of our twisted-torus FFT against FFTW, measured in the same run.
 // Not part of the build (FFTW is GPL; gridnav does not link it).  To run:
 //   apt-get install libfftw3-dev
-//   g++ -std=c++17 -O3 -DNDEBUG -Icpp/include -I/usr/include/eigen3 bench/fftw_reference.cpp \
-//       cpp/src/torus_fft.cpp -lfftw3 -o /tmp/fftw_reference && /tmp/fftw_reference [nx ny]
+//   g++ -std=c++17 -O3 -DNDEBUG -DGRIDNAV_HAVE_AVX2=1 -Icpp/include -c cpp/src/simd/kernels_avx2.cpp \
+//       -mavx2 -mfma -ffp-contract=fast -o /tmp/kernels_avx2.o
+//   g++ -std=c++17 -O3 -DNDEBUG -DGRIDNAV_HAVE_AVX2=1 -Icpp/include -I/usr/include/eigen3 \
+//       bench/fftw_reference.cpp cpp/src/torus_fft.cpp cpp/src/simd/dispatch.cpp \
+//       cpp/src/simd/kernels_generic.cpp /tmp/kernels_avx2.o -lfftw3 -o /tmp/fftw_reference
+//   /tmp/fftw_reference [nx ny]      (GRIDNAV_SIMD=generic for the portable kernels)
 #include <fftw3.h>
 
 #include <chrono>
@@ -12,6 +16,7 @@
 #include <functional>
 #include <vector>
 
+#include "gridnav/simd.hpp"
 #include "gridnav/torus_fft.hpp"
 
 static double best_us(const std::function<void()>& body, int reps) {
@@ -37,9 +42,15 @@ int main(int argc, char** argv) {
   fftw_plan py = fftw_plan_guru_split_dft(1, &dim_y, 1, &how_y, re, im, re, im, FFTW_MEASURE);
   for (int i = 0; i < n; ++i) { z[i][0] = re[i] = std::sin(i); z[i][1] = im[i] = std::cos(0.3 * i); }
 
+  // Ours on its padded layouts (what a network step runs; the unpadded wrappers add copies).
   gridnav::TwistedTorusFft ours(nx, ny);
-  std::vector<double> ore(n), oim(n), out(n);
-  for (int i = 0; i < n; ++i) { ore[i] = std::sin(i); oim[i] = std::cos(0.3 * i); }
+  const int size = ours.buffer_size();
+  gridnav::AlignedVector ore(size, 0.0), oim(size, 0.0), zre(size, 0.0), zim(size, 0.0), qre(size), qim(size);
+  for (int ix = 0; ix < nx; ++ix)
+    for (int iy = 0; iy < ny; ++iy) {
+      ore[ix * ours.y_stride() + iy] = std::sin(ix * ny + iy);
+      oim[ix * ours.y_stride() + iy] = std::cos(0.3 * (ix * ny + iy));
+    }
 
   const double t_fftw = best_us([&] { fftw_execute(plan2d); z[0][0] *= 0.5; }, reps);
   const double t_split = best_us([&] {
@@ -47,10 +58,11 @@ int main(int argc, char** argv) {
     fftw_execute_split_dft(py, re, im, re, im);
     re[0] *= 0.5;
   }, reps);
-  const double t_fwd = best_us([&] { ours.forward(ore.data(), oim.data()); ore[0] *= 0.5; }, reps);
-  const double t_inv = best_us([&] { ours.inverse_real(ore.data(), oim.data(), out.data()); ore[0] *= 0.5; }, reps);
+  const double t_fwd = best_us([&] { ours.forward_padded(ore.data(), oim.data(), zre.data(), zim.data()); }, reps);
+  const double t_inv = best_us([&] { ours.inverse_real_padded(zre.data(), zim.data(), qre.data(), qim.data()); }, reps);
 
-  std::printf("%d x %d, us per transform (best of 7 x %d), ratio to FFTW 2-D interleaved\n", nx, ny, reps);
+  std::printf("%d x %d, us per transform (best of 7 x %d), ratio to FFTW 2-D interleaved; gridnav kernels: %s\n",
+              nx, ny, reps, gridnav::simd_backend().c_str());
   std::printf("| transform | us | ratio |\n|---|---:|---:|\n");
   std::printf("| FFTW 2-D complex, interleaved (plain torus) | %.2f | 1.00 |\n", t_fftw);
   std::printf("| FFTW 1-D x then y, split re/im (plain torus) | %.2f | %.2f |\n", t_split, t_split / t_fftw);

@@ -1,5 +1,7 @@
 #include "gridnav/decoder.hpp"
 
+#include "simd/kernels.hpp"
+
 #include <cmath>
 #include <stdexcept>
 #include <string>
@@ -37,9 +39,13 @@ BumpDecoder::BumpDecoder(const SheetGeometry& sheet, int xmajor_stride)
 
 Eigen::Vector2d BumpDecoder::phase_xmajor(const double* activity) const {
   if (xmajor_stride_ <= 0) throw std::logic_error("phase_xmajor needs a decoder built with xmajor_stride > 0");
-  const Eigen::Map<const Eigen::VectorXd> a(activity, xcos1_.size());
-  const double phi1 = std::atan2(a.dot(xsin1_), a.dot(xcos1_));
-  const double phi2 = std::atan2(a.dot(xsin2_), a.dot(xcos2_));
+  // The four population sums in one vectorized pass over the activity.
+  const double* tables[4] = {xcos1_.data(), xsin1_.data(), xcos2_.data(), xsin2_.data()};
+  double sums[4];
+  detail::kernels().dot4(activity, tables, xcos1_.size(), sums);
+  const double c1 = sums[0], s1 = sums[1], c2 = sums[2], s2 = sums[3];
+  const double phi1 = std::atan2(s1, c1);
+  const double phi2 = std::atan2(s2, c2);
   return SheetGeometry::from_lattice({phi1 / (2.0 * kPi), phi2 / (2.0 * kPi)});
 }
 

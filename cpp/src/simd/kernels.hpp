@@ -69,6 +69,8 @@ struct KernelSet {
   // dst is written only inside rows x cols.  Returns the sum of dst.
   double (*transpose_scale)(const double* src, int rows, int cols, int src_stride, double scale, double* dst,
                             int dst_stride);
+  // sums[t] = sum_l a[l] tables[t][l] for t < 4, l < n.
+  void (*dot4)(const double* a, const double* const* tables, long n, double* sums);
 };
 
 const KernelSet& kernels_generic();

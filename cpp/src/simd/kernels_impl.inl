@@ -620,8 +620,21 @@ double transpose_scale(const double* src, int rows, int cols, int src_stride, do
   return hsum(acc) + edge;
 }
 
+void dot4(const double* a, const double* const* tables, long n, double* sums) {
+  vd acc[4] = {splat(0.0), splat(0.0), splat(0.0), splat(0.0)};
+  long l = 0;
+  for (; l + kLanes <= n; l += kLanes) {
+    const vd x = load(a + l);
+    for (int t = 0; t < 4; ++t) acc[t] += x * load(tables[t] + l);
+  }
+  for (int t = 0; t < 4; ++t) {
+    sums[t] = hsum(acc[t]);
+    for (long k = l; k < n; ++k) sums[t] += a[k] * tables[t][k];
+  }
+}
+
 constexpr KernelSet kSet = {GRIDNAV_SIMD_NAME, fft,         transpose_twiddle,  hermitian_product, pack_row_pairs,
-                            relu_unpack,       kernel_from_tables, transpose_scale};
+                            relu_unpack,       kernel_from_tables, transpose_scale,   dot4};
 
 }  // namespace
 
