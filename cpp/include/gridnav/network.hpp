@@ -64,7 +64,9 @@ class GridCellNetwork {
   long steps() const { return steps_; }
 
   // Normalized activity a, (N,), flat index iy * nx + ix, sums to 1.  The FFT method keeps its
-  // state in its own layout and fills this vector when it is asked for (one pass over N).
+  // state in its own layout and fills this vector when it is asked for (one pass over N), so
+  // even this const call must not race with another call on the same network.  The reference
+  // stays valid, and is updated by the next activity() call after a step.
   const Eigen::VectorXd& activity() const;
   // The FFT method's state in x-major order, (ix, iy) at ix * stride + iy, proportional to the
   // activity (for decoders that need only its shape); nullptr for the dense method.
