@@ -52,7 +52,11 @@ TEST_P(FastVsDense, NormalizedActivityAgrees) {
 INSTANTIATE_TEST_SUITE_P(Sizes, FastVsDense,
                          ::testing::Combine(::testing::Values(FastVsDenseCase{16, 16, 500}, FastVsDenseCase{30, 30, 60},
                                                               FastVsDenseCase{10, 14, 500}, FastVsDenseCase{20, 9, 300}),
-                                            ::testing::ValuesIn(simd_backends())));
+                                            ::testing::ValuesIn(simd_backends())),
+                         [](const auto& info) {
+                           const FastVsDenseCase c = std::get<0>(info.param);
+                           return std::to_string(c.nx) + "x" + std::to_string(c.ny) + "_" + std::get<1>(info.param);
+                         });
 
 TEST(FastVsDenseExactKernel, LargeShiftsUseExactKernelPath) {
   GridCellNetwork fast(params(12, 12)), dense(params(12, 12, Method::kDense));

@@ -87,7 +87,10 @@ TEST(Simd, BackendsCanBeSelectedAndBadNamesAreRejected) {
 INSTANTIATE_TEST_SUITE_P(Lengths, BatchedFftVsNaive,
                          ::testing::Combine(::testing::Values(1, 2, 3, 4, 5, 6, 7, 8, 12, 13, 16, 18, 30, 36, 45, 49,
                                                               60, 64, 77, 128),
-                                            ::testing::ValuesIn(gridnav::simd_backends())));
+                                            ::testing::ValuesIn(gridnav::simd_backends())),
+                         [](const auto& info) {
+                           return "n" + std::to_string(std::get<0>(info.param)) + "_" + std::get<1>(info.param);
+                         });
 
 struct TorusSize { int nx, ny; };
 class TwistedConvolution : public ::testing::TestWithParam<std::tuple<TorusSize, std::string>> {};
@@ -138,7 +141,11 @@ INSTANTIATE_TEST_SUITE_P(Sizes, TwistedConvolution,
                          ::testing::Combine(::testing::Values(TorusSize{4, 4}, TorusSize{6, 5}, TorusSize{8, 6},
                                                               TorusSize{10, 7}, TorusSize{12, 12}, TorusSize{30, 30},
                                                               TorusSize{8, 9}, TorusSize{32, 20}, TorusSize{20, 9}),
-                                            ::testing::ValuesIn(gridnav::simd_backends())));
+                                            ::testing::ValuesIn(gridnav::simd_backends())),
+                         [](const auto& info) {
+                           const TorusSize t = std::get<0>(info.param);
+                           return std::to_string(t.nx) + "x" + std::to_string(t.ny) + "_" + std::get<1>(info.param);
+                         });
 
 TEST_P(TwistedConvolution, RealInverseEqualsComplexInverseForHermitianSpectra) {
   const auto [nx, ny] = std::get<0>(GetParam());
