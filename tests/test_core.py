@@ -259,6 +259,21 @@ def test_default_integrator_settles_to_single_coherent_bump():
     assert min(pi.network.coherence()) > 0.5
 
 
+@pytest.mark.parametrize("method", ["fft", "dense"])
+def test_activity_that_dies_out_raises_and_leaves_the_state_unchanged(method):
+    # A flat pattern under a narrow kernel and strong inhibition: every B_j = I/N (1 + tiny) - T < 0.
+    net = GridCellNetwork(nx=10, ny=10, sigma=0.01, T=0.29, method=method)
+    net.set_activity(np.ones(100))
+    before, scale = net.activity.copy(), net.log_scale
+    with pytest.raises(RuntimeError, match="died out"):
+        net.step((0.01, 0.0))
+    np.testing.assert_array_equal(net.activity, before)
+    assert net.log_scale == scale and net.steps == 0
+    net.set_activity(np.eye(1, 100, 37).ravel())  # a single active cell sustains itself: B = I - T > 0
+    net.step((0.0, 0.0))
+    assert net.steps == 1 and np.argmax(net.activity) == 37
+
+
 def test_unsettled_network_raises_runtime_error():
     with pytest.raises(RuntimeError, match="single bump"):
         PathIntegrator(GridCellNetwork(seed=0), settle_steps=0)
