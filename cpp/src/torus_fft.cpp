@@ -114,6 +114,7 @@ TwistedTorusFft::TwistedTorusFft(int nx, int ny)
   tw_fwd_im_.assign(buffer_size_, 0.0);
   tw_inv_re_.assign(buffer_size_, 0.0);
   tw_inv_im_.assign(buffer_size_, 0.0);
+  for (AlignedVector* t : {&tw_even_re_, &tw_even_im_, &tw_odd_re_, &tw_odd_im_}) t->assign(buffer_size_, 0.0);
   for (int kx = 0; kx < nx; ++kx) {
     for (int iy = 0; iy < ny; ++iy) {
       const double angle = kPi * kx * iy / ny;
@@ -121,6 +122,11 @@ TwistedTorusFft::TwistedTorusFft(int nx, int ny)
       tw_fwd_im_[static_cast<size_t>(iy) * xs_ + kx] = std::sin(angle);
       tw_inv_re_[static_cast<size_t>(kx) * ys_ + iy] = std::cos(angle) * scale;
       tw_inv_im_[static_cast<size_t>(kx) * ys_ + iy] = -std::sin(angle) * scale;
+      if (kx <= nx / 2) {
+        const size_t at = static_cast<size_t>(kx) * (ys_ / 2) + iy / 2;
+        (iy % 2 == 0 ? tw_even_re_ : tw_odd_re_)[at] = std::cos(angle) * scale;
+        (iy % 2 == 0 ? tw_even_im_ : tw_odd_im_)[at] = -std::sin(angle) * scale;
+      }
     }
   }
   negated_.resize(static_cast<size_t>(nx) * ny);
@@ -155,12 +161,11 @@ void TwistedTorusFft::inverse_real_padded(const double* half_re, const double* h
   // Along y for the columns kx <= nx/2: (iy, kx) at iy * hs + kx.
   fft_y_.transform_padded(half_re, half_im, w0_re_.data(), w0_im_.data(), w1_re_.data(), w1_im_.data(),
                           hs_ / kLanes, +1);
-  // Untwiddle (with 1/N) and transpose to the x-spectra of the real rows, (kx, iy) at kx * ys + iy.
-  k.transpose_twiddle(w0_re_.data(), w0_im_.data(), ys_, hs_, hs_, tw_inv_re_.data(), tw_inv_im_.data(),
-                      w1_re_.data(), w1_im_.data(), ys_);
-  // Pairs of real rows share one complex signal; all nx columns from Hermitian symmetry.
-  k.pack_row_pairs(w1_re_.data(), w1_im_.data(), nx_, ys_, w0_re_.data(), w0_im_.data(), ys_ / 2);
-  fft_x_.transform_padded(w0_re_.data(), w0_im_.data(), q_re, q_im, w1_re_.data(), w1_im_.data(),
+  // Untwiddle (with 1/N) to the x-spectra of the real rows, pair rows 2r and 2r + 1 into one
+  // complex signal, and fill all nx columns from Hermitian symmetry: (kx, r) at kx * ps + r.
+  k.untwiddle_pack(w0_re_.data(), w0_im_.data(), nx_, hs_, tw_even_re_.data(), tw_even_im_.data(), tw_odd_re_.data(),
+                   tw_odd_im_.data(), w1_re_.data(), w1_im_.data(), ys_ / 2);
+  fft_x_.transform_padded(w1_re_.data(), w1_im_.data(), q_re, q_im, w0_re_.data(), w0_im_.data(),
                           ys_ / 2 / kLanes, +1);
 }
 

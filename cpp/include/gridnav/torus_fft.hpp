@@ -101,6 +101,7 @@ class TwistedTorusFft {
   BatchedFft fft_x_, fft_y_;
   AlignedVector tw_fwd_re_, tw_fwd_im_;  // exp(+i pi kx iy / ny) at iy * xs + kx, 0 in the padding
   AlignedVector tw_inv_re_, tw_inv_im_;  // exp(-i pi kx iy / ny) / N at kx * ys + iy, 0 in the padding
+  AlignedVector tw_even_re_, tw_even_im_, tw_odd_re_, tw_odd_im_;  // the same for kx <= nx/2 at kx * ys/2 + iy/2
   std::vector<int> negated_;
   mutable AlignedVector w0_re_, w0_im_, w1_re_, w1_im_;  // scratch, reused so the working set stays small
 };

@@ -50,10 +50,13 @@ struct KernelSet {
   // (-m mod ny, 0) for kx = 0 (h = nx / 2).
   void (*hermitian_product)(const double* z_re, const double* z_im, int nx, int ny, int z_stride, double scale,
                             double* p_re, double* p_im, int p_stride);
-  // Row pairs of a real signal from its x-spectra X(kx, iy), kx <= nx/2, at kx * x_stride + iy:
-  // W(kx, r) = X(kx, 2r) + i X(kx, 2r + 1) for all kx < nx (X(nx - kx) = conj X(kx)), written at
-  // kx * w_stride + r for r < w_stride.  x_stride >= 2 * w_stride.
-  void (*pack_row_pairs)(const double* x_re, const double* x_im, int nx, int x_stride, double* w_re,
+  // Row pairs of a real signal from Y(iy, kx) at iy * y_stride + kx, kx <= nx/2 (its spectrum
+  // transformed back along y): X(kx, iy) = Y(iy, kx) tw(kx, iy) with tw(kx, 2r) at kx * w_stride
+  // + r in tw_even and tw(kx, 2r + 1) in tw_odd, then W(kx, r) = X(kx, 2r) + i X(kx, 2r + 1) for
+  // all kx < nx (X(nx - kx) = conj X(kx)), written at kx * w_stride + r for r < w_stride.  Y is
+  // read in whole 4 x 4 blocks of 2 w_stride rows.
+  void (*untwiddle_pack)(const double* y_re, const double* y_im, int nx, int y_stride, const double* tw_even_re,
+                         const double* tw_even_im, const double* tw_odd_re, const double* tw_odd_im, double* w_re,
                          double* w_im, int w_stride);
   // out(ix, 2r) = relu(gain Re Q(ix, r) - offset) mask_re(r), out(ix, 2r + 1) likewise with Im
   // and mask_im, for Q at ix * q_stride + r and out at ix * (2 q_stride) + iy.  Returns the sum

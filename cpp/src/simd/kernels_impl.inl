@@ -525,24 +525,37 @@ void hermitian_product(const double* z_re, const double* z_im, int nx, int ny, i
   }
 }
 
-void pack_row_pairs(const double* x_re, const double* x_im, int nx, int x_stride, double* w_re, double* w_im,
-                    int w_stride) {
+void untwiddle_pack(const double* y_re, const double* y_im, int nx, int y_stride, const double* tw_even_re,
+                    const double* tw_even_im, const double* tw_odd_re, const double* tw_odd_im, double* w_re,
+                    double* w_im, int w_stride) {
   const int h = nx / 2;
-  for (int kx = 0; kx < nx; ++kx) {
-    const bool mirrored = kx > h;
-    const long src = static_cast<long>(mirrored ? nx - kx : kx) * x_stride;
-    const vd c = splat(mirrored ? -1.0 : 1.0);  // conjugate the mirrored half
+  const long pair_rows = 2L * y_stride;  // stride between rows 2r and 2r + 2
+  for (int k0 = 0; k0 <= h; k0 += kLanes) {
     for (int r0 = 0; r0 < w_stride; r0 += kLanes) {
-      // (x0 x1 x4 x5) and (x2 x3 x6 x7) unpack in-lane to the even and the odd rows.
-      const double* pr = x_re + src + 2 * r0;
-      const double* pi = x_im + src + 2 * r0;
-      const vd ar = load_pair(pr, pr + 4), br = load_pair(pr + 2, pr + 6);
-      const vd ai = load_pair(pi, pi + 4), bi = load_pair(pi + 2, pi + 6);
-      const vd er = shuffle<0, 4, 2, 6>(ar, br), orr = shuffle<1, 5, 3, 7>(ar, br);
-      const vd ei = shuffle<0, 4, 2, 6>(ai, bi), oi = shuffle<1, 5, 3, 7>(ai, bi);
-      const long at = static_cast<long>(kx) * w_stride + r0;
-      store(w_re + at, er - c * oi);
-      store(w_im + at, c * ei + orr);
+      // Columns k0.. of the even rows 2 r0, 2 r0 + 2, ... and of the odd rows, transposed: one
+      // vector per kx holding four rows.
+      const long even = 2L * r0 * y_stride + k0, odd = even + y_stride;
+      vd er[4], ei[4], orr[4], oi[4];
+      load_transposed4(y_re + even, pair_rows, er[0], er[1], er[2], er[3]);
+      load_transposed4(y_im + even, pair_rows, ei[0], ei[1], ei[2], ei[3]);
+      load_transposed4(y_re + odd, pair_rows, orr[0], orr[1], orr[2], orr[3]);
+      load_transposed4(y_im + odd, pair_rows, oi[0], oi[1], oi[2], oi[3]);
+      for (int i = 0; i < kLanes && k0 + i <= h; ++i) {
+        const int kx = k0 + i;
+        const long t = static_cast<long>(kx) * w_stride + r0;
+        // X(kx, 2r) and X(kx, 2r + 1): untwiddled (the tables include 1/N).
+        const vd ter = load(tw_even_re + t), tei = load(tw_even_im + t);
+        const vd tor = load(tw_odd_re + t), toi = load(tw_odd_im + t);
+        const vd xer = er[i] * ter - ei[i] * tei, xei = er[i] * tei + ei[i] * ter;
+        const vd xor_ = orr[i] * tor - oi[i] * toi, xoi = orr[i] * toi + oi[i] * tor;
+        store(w_re + t, xer - xoi);  // W = X(2r) + i X(2r + 1)
+        store(w_im + t, xei + xor_);
+        if (kx > 0 && kx < h) {  // column nx - kx holds the conjugates
+          const long m = static_cast<long>(nx - kx) * w_stride + r0;
+          store(w_re + m, xer + xoi);
+          store(w_im + m, xor_ - xei);
+        }
+      }
     }
   }
 }
@@ -633,7 +646,7 @@ void dot4(const double* a, const double* const* tables, long n, double* sums) {
   }
 }
 
-constexpr KernelSet kSet = {GRIDNAV_SIMD_NAME, fft,         transpose_twiddle,  hermitian_product, pack_row_pairs,
+constexpr KernelSet kSet = {GRIDNAV_SIMD_NAME, fft,         transpose_twiddle,  hermitian_product, untwiddle_pack,
                             relu_unpack,       kernel_from_tables, transpose_scale,   dot4};
 
 }  // namespace
