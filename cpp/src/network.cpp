@@ -198,28 +198,18 @@ void GridCellNetwork::build_kernel_tables() {
   // underflow or overflow (exponents well inside +-700).
   tables_ok_ = worst_exponent < 600.0;
   class_ptr_.assign(class_gauss_.size(), nullptr);
-  // Per row, runs of vectors (4 offsets) that need the same set of classes.
+  // Per row, the classes that can be the nearest image somewhere on it.
   kernel_plan_.clear();
   for (int fx = 0; fx < nx; ++fx) {
-    std::vector<std::pair<int, std::vector<int>>> runs;  // (first vector, classes)
-    for (int v = 0; v < ys / 4; ++v) {
-      std::vector<int> used;
-      for (size_t c = 0; c < class_gauss_.size(); ++c)
-        for (int i = 0; i < 4; ++i)
-          if (class_gauss_[c][static_cast<size_t>(fx) * ys + 4 * v + i] != 0.0) {
-            used.push_back(static_cast<int>(c));
-            break;
-          }
-      if (runs.empty() || runs.back().second != used) runs.emplace_back(v, used);
-    }
-    kernel_plan_.push_back(static_cast<int>(runs.size()));
-    for (size_t r = 0; r < runs.size(); ++r) {
-      const int end = r + 1 < runs.size() ? runs[r + 1].first : ys / 4;
-      kernel_plan_.push_back(4 * runs[r].first);
-      kernel_plan_.push_back(4 * end);
-      kernel_plan_.push_back(static_cast<int>(runs[r].second.size()));
-      for (int c : runs[r].second) kernel_plan_.push_back(c);
-    }
+    std::vector<int> used;
+    for (size_t c = 0; c < class_gauss_.size(); ++c)
+      for (int fy = 0; fy < ny; ++fy)
+        if (class_gauss_[c][static_cast<size_t>(fx) * ys + fy] != 0.0) {
+          used.push_back(static_cast<int>(c));
+          break;
+        }
+    kernel_plan_.push_back(static_cast<int>(used.size()));
+    kernel_plan_.insert(kernel_plan_.end(), used.begin(), used.end());
   }
   class_scale_.assign(image_classes_.size(), 0.0);
   rx_.assign(nx, 0.0);

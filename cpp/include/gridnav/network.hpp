@@ -124,7 +124,7 @@ class GridCellNetwork {
   std::vector<std::pair<int, int>> image_classes_;  // (n1, n2)
   std::vector<AlignedVector> class_gauss_;
   std::vector<const double*> class_ptr_;
-  std::vector<int> kernel_plan_;  // per row, runs of entries needing the same classes (kernels.hpp)
+  std::vector<int> kernel_plan_;  // per row, the classes that occur on it (kernels.hpp)
   std::vector<double> class_scale_, rx_;
   AlignedVector ry_;
 };

@@ -63,9 +63,10 @@ struct KernelSet {
   // of out.
   double (*relu_unpack)(const double* q_re, const double* q_im, int nx, int q_stride, double gain, double offset,
                         const double* mask_re, const double* mask_im, double* out);
-  // kernel(f) = max_c(table_c(f) scale_c) rx(fx) ry(fy) over x-major rows of `stride`, 0 where
-  // no class applies.  plan, row after row: the number of runs, then per run its first and
-  // one-past-last entry (multiples of 4), the number of classes m and the m class indices.
+  // kernel(f) = max_c(table_c(f) scale_c) rx(fx) ry(fy) over x-major rows of `stride`, with c
+  // over the classes listed for row fx (tables are 0 where a class cannot be the nearest image,
+  // and every listed entry has one positive class).  plan, row after row: the number of
+  // classes m, then the m class indices.
   void (*kernel_from_tables)(const double* const* tables, const double* scales, const int* plan, const double* rx,
                              const double* ry, int nx, int stride, double* kernel);
   // dst(c, r) = scale src(r, c) for r < rows, c < cols; src is readable in whole 4 x 4 blocks,

@@ -582,22 +582,55 @@ double relu_unpack(const double* q_re, const double* q_im, int nx, int q_stride,
   return hsum(acc);
 }
 
+// One row of the kernel from M tables (M fixed, so the class loop unrolls).
+template <int M>
+inline void kernel_row(const double* const* t, const double* sc, const double* ry, double rx, int stride,
+                       double* row) {
+  const vd r = splat(rx);
+  for (int f0 = 0; f0 < stride; f0 += kLanes) {
+    vd best = load(t[0] + f0) * sc[0];
+    for (int i = 1; i < M; ++i) best = vmax(best, load(t[i] + f0) * sc[i]);
+    store(row + f0, best * (r * load(ry + f0)));
+  }
+}
+
 void kernel_from_tables(const double* const* tables, const double* scales, const int* plan, const double* rx,
                         const double* ry, int nx, int stride, double* kernel) {
-  const vd zero = splat(0.0);
+  constexpr int kMaxUnrolled = 8;
   for (int fx = 0; fx < nx; ++fx) {
     const long base = static_cast<long>(fx) * stride;
-    const vd r = splat(rx[fx]);
-    const int runs = *plan++;
-    for (int run = 0; run < runs; ++run) {
-      const int begin = plan[0], end = plan[1], m = plan[2];
-      const int* classes = plan + 3;
-      plan += 3 + m;
-      for (int f0 = begin; f0 < end; f0 += kLanes) {
-        vd best = zero;
+    double* row = kernel + base;
+    const int m = *plan++;
+    const int* classes = plan;
+    plan += m;
+    if (m == 0) {
+      for (int f0 = 0; f0 < stride; f0 += kLanes) store(row + f0, splat(0.0));
+      continue;
+    }
+    if (m > kMaxUnrolled) {  // unusual sheets: the same, without unrolling
+      const vd r = splat(rx[fx]);
+      for (int f0 = 0; f0 < stride; f0 += kLanes) {
+        vd best = splat(0.0);
         for (int i = 0; i < m; ++i) best = vmax(best, load(tables[classes[i]] + base + f0) * scales[classes[i]]);
-        store(kernel + base + f0, best * (r * load(ry + f0)));
+        store(row + f0, best * (r * load(ry + f0)));
       }
+      continue;
+    }
+    const double* t[kMaxUnrolled];
+    double sc[kMaxUnrolled];
+    for (int i = 0; i < m; ++i) {
+      t[i] = tables[classes[i]] + base;
+      sc[i] = scales[classes[i]];
+    }
+    switch (m) {
+      case 1: kernel_row<1>(t, sc, ry, rx[fx], stride, row); break;
+      case 2: kernel_row<2>(t, sc, ry, rx[fx], stride, row); break;
+      case 3: kernel_row<3>(t, sc, ry, rx[fx], stride, row); break;
+      case 4: kernel_row<4>(t, sc, ry, rx[fx], stride, row); break;
+      case 5: kernel_row<5>(t, sc, ry, rx[fx], stride, row); break;
+      case 6: kernel_row<6>(t, sc, ry, rx[fx], stride, row); break;
+      case 7: kernel_row<7>(t, sc, ry, rx[fx], stride, row); break;
+      default: kernel_row<8>(t, sc, ry, rx[fx], stride, row); break;
     }
   }
 }
