@@ -8,6 +8,7 @@ endif()
 
 option(GRIDNAV_BUILD_TESTS "Build the GoogleTest suite (run with ctest)" ON)
 option(GRIDNAV_BUILD_PYTHON "Build the pybind11 module gridnav._core" OFF)
+option(GRIDNAV_BUILD_BENCH "Build bench/gridnav_bench_pieces (C++ timing of the parts of a step)" OFF)
 option(GRIDNAV_NATIVE "Compile for the build machine's CPU (-march=native); off for portable wheels" OFF)
 
 set(CMAKE_CXX_STANDARD 17)
@@ -21,6 +22,9 @@ if(GRIDNAV_BUILD_TESTS)
   enable_testing()
 endif()
 add_subdirectory(cpp)
+if(GRIDNAV_BUILD_BENCH)
+  add_subdirectory(bench)
+endif()
 
 if(GRIDNAV_BUILD_PYTHON)
   find_package(Python COMPONENTS Interpreter Development.Module REQUIRED)

@@ -5,7 +5,9 @@ cd "$(dirname "$0")/.."
 bash scripts/setup.sh
 
 echo "[test] C++: configure, build, ctest"
-cmake -S . -B build/ctest -G Ninja -DCMAKE_BUILD_TYPE=Release -DGRIDNAV_BUILD_TESTS=ON -DGRIDNAV_BUILD_PYTHON=OFF >/dev/null
+# The bench tool is built too (not run), so that it keeps compiling.
+cmake -S . -B build/ctest -G Ninja -DCMAKE_BUILD_TYPE=Release -DGRIDNAV_BUILD_TESTS=ON -DGRIDNAV_BUILD_BENCH=ON \
+  -DGRIDNAV_BUILD_PYTHON=OFF >/dev/null
 cmake --build build/ctest --parallel 2
 (cd build/ctest && ctest --output-on-failure --parallel 2 --timeout 300)
 

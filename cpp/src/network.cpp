@@ -216,6 +216,14 @@ void GridCellNetwork::build_kernel_tables() {
   ry_.assign(ys, 0.0);  // stays 0 in the padding, so the kernel's padding is 0
 }
 
+const double* GridCellNetwork::evaluate_kernel(const Eigen::Vector2d& u, int* stride) {
+  if (params_.method != Method::kFft) throw std::logic_error("evaluate_kernel needs method 'fft'");
+  if (!u.allFinite()) throw std::invalid_argument("u must be finite");
+  compute_kernel(u);
+  *stride = fft_.y_stride();
+  return kernel_.data();
+}
+
 void GridCellNetwork::compute_kernel(const Eigen::Vector2d& u) {
   const int nx = sheet_.nx(), ny = sheet_.ny(), ys = fft_.y_stride();
   const double inv_s2 = 1.0 / (params_.sigma * params_.sigma);

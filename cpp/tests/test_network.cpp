@@ -214,3 +214,37 @@ TEST(Network, SimdBackendsAgree) {
   set_simd_backend("auto");
   for (size_t b = 1; b < results.size(); ++b) EXPECT_LT((results[b] - results[0]).cwiseAbs().maxCoeff(), 1e-13);
 }
+
+// The kernel from the per-class tables (|u| <= kTableShift) and from the direct formula (larger
+// shifts) against the nearest-image Gaussian evaluated here, for every offset.
+TEST(Network, KernelMatchesNearestImageGaussian) {
+  for (const std::string& backend : simd_backends()) {
+    set_simd_backend(backend);
+    for (const auto& [nx, ny] : {std::pair<int, int>{30, 30}, {10, 14}, {20, 9}}) {
+      GridCellNetwork net(params(nx, ny));
+      std::mt19937_64 rng(nx * 31 + ny);
+      std::uniform_real_distribution<double> angle(-kPi, kPi), radius(0.0, 0.4);
+      const double inv_s2 = 1.0 / (net.params().sigma * net.params().sigma);
+      for (int trial = 0; trial < 40; ++trial) {
+        const double r = trial < 30 ? 0.15 * trial / 29.0 : radius(rng), a = angle(rng);
+        const Eigen::Vector2d u(r * std::cos(a), r * std::sin(a));
+        int stride = 0;
+        const double* G = net.evaluate_kernel(u, &stride);
+        double worst = 0.0;
+        for (int fx = 0; fx < nx; ++fx)
+          for (int fy = 0; fy < ny; ++fy) {
+            const Eigen::Vector2d d(-static_cast<double>(fx) / nx + u.x(), -kHalfSqrt3 * fy / ny + u.y());
+            const double expected = std::exp(-SheetGeometry::nearest_image(d).squaredNorm() * inv_s2);
+            worst = std::max(worst, std::abs(G[fx * stride + fy] - expected) / expected);
+          }
+        EXPECT_LT(worst, 1e-12) << nx << "x" << ny << " |u| = " << r << " backend " << backend;
+        for (int fx = 0; fx < nx; ++fx)
+          for (int fy = ny; fy < stride; ++fy) EXPECT_EQ(G[fx * stride + fy], 0.0);
+      }
+    }
+  }
+  set_simd_backend("auto");
+  GridCellNetwork dense(params(8, 8, Method::kDense));
+  int stride = 0;
+  EXPECT_THROW(dense.evaluate_kernel({0.0, 0.0}, &stride), std::logic_error);
+}

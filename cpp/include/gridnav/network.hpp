@@ -80,6 +80,12 @@ class GridCellNetwork {
   // Weight matrix w_ij(u) (row i presynaptic, column j postsynaptic) under the configured metric.
   Eigen::MatrixXd weights(const Eigen::Vector2d& u) const;
 
+  // FFT method, low level: evaluates G(f) = exp(-||c_i - c_j + u||_tri^2 / sigma^2) for every
+  // cell offset f = (fx, fy) = j - i into the network's scratch buffer and returns it, x-major:
+  // G(fx, fy) at fx * stride + fy (the padding holds 0).  Invalidated by the next step.  The
+  // weights are w_ij = I G(f) - T.  Throws std::logic_error for the dense method.
+  const double* evaluate_kernel(const Eigen::Vector2d& u, int* stride);
+
   // Largest shift |u| served by the precomputed kernel tables (larger shifts use the
   // per-offset exact kernel: same result, slower).
   static constexpr double kTableShift = 0.15;
@@ -88,7 +94,6 @@ class GridCellNetwork {
   static constexpr double kMaxShift = 1.0;
 
  private:
-  void compute_kernel(const Eigen::Vector2d& u);  // into kernel_
   void build_kernel_tables();
 
   NetworkParams params_;
@@ -101,6 +106,7 @@ class GridCellNetwork {
 
   // FFT method, in the padded layouts of TwistedTorusFft (x-major spatial, row stride ys).
   void step_fft(const Eigen::Vector2d& u, double& total);
+  void compute_kernel(const Eigen::Vector2d& u);  // into kernel_
   void sync_xmajor();  // ax_ from a_ after set_activity
 
   TwistedTorusFft fft_;
