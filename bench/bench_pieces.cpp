@@ -79,7 +79,7 @@ int main(int argc, char** argv) {
                   }, reps)});
   rows.push_back({"  twiddle-transpose",
                   best_us([&] {
-                    k.transpose_twiddle(a_re.data(), a_im.data(), fft.x_stride(), fft.y_stride(), fft.y_stride(),
+                    k.transpose_twiddle(a_re.data(), a_im.data(), fft.x_stride(), nx, fft.y_stride(), fft.y_stride(),
                                         tw_re.data(), tw_im.data(), b_re.data(), b_im.data(), fft.x_stride());
                   }, reps)});
   rows.push_back({"spectrum product (half spectrum)",

@@ -115,14 +115,14 @@ void GridCellNetwork::sync_xmajor() {
   ax_.assign(fft_.buffer_size(), 0.0);
   for (int iy = 0; iy < ny; ++iy)
     for (int ix = 0; ix < nx; ++ix) ax_[static_cast<size_t>(ix) * ys + iy] = a_[iy * nx + ix];
-  ax_scale_ = 1.0;
+  ax_sum_ = 1.0;
   a_sum_ = a_.sum();
 }
 
 const Eigen::VectorXd& GridCellNetwork::activity() const {
   if (a_stale_) {
-    detail::kernels().transpose_scale(ax_.data(), sheet_.nx(), sheet_.ny(), fft_.y_stride(), ax_scale_, a_.data(),
-                                      sheet_.nx());
+    detail::kernels().transpose_scale(ax_.data(), sheet_.nx(), sheet_.ny(), fft_.y_stride(), 1.0 / ax_sum_,
+                                      a_.data(), sheet_.nx());
     a_stale_ = false;
   }
   return a_;
@@ -219,12 +219,12 @@ void GridCellNetwork::build_kernel_tables() {
 const double* GridCellNetwork::evaluate_kernel(const Eigen::Vector2d& u, int* stride) {
   if (params_.method != Method::kFft) throw std::logic_error("evaluate_kernel needs method 'fft'");
   if (!u.allFinite()) throw std::invalid_argument("u must be finite");
-  compute_kernel(u);
+  compute_kernel(u, 1.0);
   *stride = fft_.y_stride();
   return kernel_.data();
 }
 
-void GridCellNetwork::compute_kernel(const Eigen::Vector2d& u) {
+void GridCellNetwork::compute_kernel(const Eigen::Vector2d& u, double gain) {
   const int nx = sheet_.nx(), ny = sheet_.ny(), ys = fft_.y_stride();
   const double inv_s2 = 1.0 / (params_.sigma * params_.sigma);
   if (tables_ok_ && u.norm() <= kTableShift) {
@@ -236,7 +236,7 @@ void GridCellNetwork::compute_kernel(const Eigen::Vector2d& u) {
     }
     // px^-fx and py^-fy by repeated multiplication (relative rounding ~ nx ulp).
     const double step_x = std::exp(-lx), step_y = std::exp(-ly);
-    rx_[0] = std::exp(-u.squaredNorm() * inv_s2);
+    rx_[0] = gain * std::exp(-u.squaredNorm() * inv_s2);
     for (int fx = 1; fx < nx; ++fx) rx_[fx] = rx_[fx - 1] * step_x;
     ry_[0] = 1.0;
     for (int fy = 1; fy < ny; ++fy) ry_[fy] = ry_[fy - 1] * step_y;
@@ -250,29 +250,41 @@ void GridCellNetwork::compute_kernel(const Eigen::Vector2d& u) {
       const Eigen::Vector2d d(-static_cast<double>(fx) / nx + u.x(),
                               -kHalfSqrt3 * static_cast<double>(fy) / ny + u.y());
       const double dist2 = SheetGeometry::nearest_image(d).squaredNorm();
-      kernel_[static_cast<size_t>(fx) * ys + fy] = std::exp(-dist2 * inv_s2);
+      kernel_[static_cast<size_t>(fx) * ys + fy] = gain * std::exp(-dist2 * inv_s2);
     }
   }
 }
 
 void GridCellNetwork::step_fft(const Eigen::Vector2d& u, double& total) {
   // B_j = I sum_i a_i G(c_i - c_j + u) - T sum(a): a group convolution of a with the kernel.
-  // a (real) and the kernel (real) share one complex transform: z = a + i kernel, with a
-  // held as ax_ * ax_scale_ (the last step's relu output, not yet normalized).
+  // a (real) and the kernel (real) share one complex transform, z = ax_ + i ax_sum_ G with
+  // a = ax_ / ax_sum_: both halves keep the magnitudes of a and G, as with a normalized a, so
+  // separating their spectra loses no precision whatever the scale of ax_.
   const auto& k = detail::kernels();
   const int nx = sheet_.nx(), ny = sheet_.ny();
-  compute_kernel(u);
+  compute_kernel(u, ax_sum_);
   fft_.forward_padded(ax_.data(), kernel_.data(), z_re_.data(), z_im_.data());
-  // Half spectrum of the product: 4 A(k) K(k) from Z(k) and Z(-k); ax_scale_ and the 1/4 folded in.
-  k.hermitian_product(z_re_.data(), z_im_.data(), nx, ny, fft_.x_stride(), 0.25 * ax_scale_, p_re_.data(),
+  // Half spectrum of the product: 4 A(k) K(k) from Z(k) and Z(-k), with 1/4 and 1/ax_sum_^2 folded in.
+  const double inv_sum = 1.0 / ax_sum_;
+  k.hermitian_product(z_re_.data(), z_im_.data(), nx, ny, fft_.x_stride(), 0.25 * inv_sum * inv_sum, p_re_.data(),
                       p_im_.data(), fft_.half_stride());
   fft_.inverse_real_padded(p_re_.data(), p_im_.data(), z_re_.data(), z_im_.data());
-  total = k.relu_unpack(z_re_.data(), z_im_.data(), nx, fft_.pair_stride(), params_.I, params_.T * a_sum_,
-                        pair_mask_re_.data(), pair_mask_im_.data(), next_x_.data());
-  if (!(total > 0.0) || !std::isfinite(total)) return;  // the state stays as it was
+  // relu(B) / total_guess_ (relu is positively homogeneous): when the total changes slowly, the
+  // stored ax_ sums to about 1 without a normalization pass.
+  const double c = 1.0 / total_guess_;
+  const double stored = k.relu_unpack(z_re_.data(), z_im_.data(), nx, fft_.pair_stride(), params_.I * c,
+                                      params_.T * a_sum_ * c, pair_mask_re_.data(), pair_mask_im_.data(),
+                                      next_x_.data());
+  total = stored * total_guess_;
+  if (!(total > 0.0) || !std::isfinite(total) || !(stored > 0.0)) return;  // the state stays as it was
   ax_.swap(next_x_);
-  ax_scale_ = 1.0 / total;
-  a_sum_ = total * ax_scale_;
+  ax_sum_ = stored;
+  total_guess_ = total;
+  if (!(ax_sum_ > 1e-100 && ax_sum_ < 1e100)) {  // a jump in the total: normalize outright
+    for (double& v : ax_) v /= ax_sum_;
+    ax_sum_ = 1.0;
+  }
+  a_sum_ = 1.0;  // sum(ax_ / ax_sum_), exactly 1 up to rounding
   a_stale_ = true;  // activity() normalizes and transposes on demand
 }
 

@@ -27,7 +27,7 @@ PathIntegrator::PathIntegrator(std::shared_ptr<GridCellNetwork> network, const I
     : network_((params.validate(), std::move(network))),
       params_(params),
       decoder_(network_ ? network_->sheet() : throw std::invalid_argument("network must not be null"),
-               xmajor_stride(*network_)) {
+               xmajor_stride(network_.get())) {
   const double c = std::cos(params_.beta), s = std::sin(params_.beta);
   Eigen::Matrix2d R_beta;
   R_beta << c, -s, s, c;
@@ -42,9 +42,10 @@ PathIntegrator::PathIntegrator(std::shared_ptr<GridCellNetwork> network, const I
   phase_ = bump_phase();
 }
 
-int PathIntegrator::xmajor_stride(const GridCellNetwork& network) {
+int PathIntegrator::xmajor_stride(const GridCellNetwork* network) {
+  // May run before the null check of the decoder's first argument (unspecified order).
   int stride = 0;
-  return network.activity_xmajor(&stride) ? stride : 0;
+  return network && network->activity_xmajor(&stride) ? stride : 0;
 }
 
 Eigen::Vector2d PathIntegrator::bump_phase() const {

@@ -148,7 +148,7 @@ void TwistedTorusFft::forward_padded(const double* in_re, const double* in_im, d
   // Along x, batched over iy: (kx, iy) at kx * ys + iy.
   fft_x_.transform_padded(in_re, in_im, w0_re_.data(), w0_im_.data(), w1_re_.data(), w1_im_.data(), ys_ / kLanes, -1);
   // Twiddle exp(i pi kx iy / ny) and transpose to (iy, kx) at iy * xs + kx.
-  k.transpose_twiddle(w0_re_.data(), w0_im_.data(), xs_, ys_, ys_, tw_fwd_re_.data(), tw_fwd_im_.data(),
+  k.transpose_twiddle(w0_re_.data(), w0_im_.data(), xs_, nx_, ys_, ys_, tw_fwd_re_.data(), tw_fwd_im_.data(),
                       w1_re_.data(), w1_im_.data(), xs_);
   // Along y, batched over kx: (kx, m) at m * xs + kx.
   fft_y_.transform_padded(w1_re_.data(), w1_im_.data(), out_re, out_im, w0_re_.data(), w0_im_.data(), xs_ / kLanes,
@@ -163,7 +163,7 @@ void TwistedTorusFft::inverse_real_padded(const double* half_re, const double* h
                           hs_ / kLanes, +1);
   // Untwiddle (with 1/N) to the x-spectra of the real rows, pair rows 2r and 2r + 1 into one
   // complex signal, and fill all nx columns from Hermitian symmetry: (kx, r) at kx * ps + r.
-  k.untwiddle_pack(w0_re_.data(), w0_im_.data(), nx_, hs_, tw_even_re_.data(), tw_even_im_.data(), tw_odd_re_.data(),
+  k.untwiddle_pack(w0_re_.data(), w0_im_.data(), nx_, ny_, hs_, tw_even_re_.data(), tw_even_im_.data(), tw_odd_re_.data(),
                    tw_odd_im_.data(), w1_re_.data(), w1_im_.data(), ys_ / 2);
   fft_x_.transform_padded(w1_re_.data(), w1_im_.data(), q_re, q_im, w0_re_.data(), w0_im_.data(),
                           ys_ / 2 / kLanes, +1);
@@ -194,7 +194,7 @@ void TwistedTorusFft::inverse(double* re, double* im) const {
     }
   fft_y_.transform_padded(in_re.data(), in_im.data(), w0_re_.data(), w0_im_.data(), w1_re_.data(), w1_im_.data(),
                           xs_ / kLanes, +1);
-  k.transpose_twiddle(w0_re_.data(), w0_im_.data(), ys_, xs_, xs_, tw_inv_re_.data(), tw_inv_im_.data(),
+  k.transpose_twiddle(w0_re_.data(), w0_im_.data(), ys_, ny_, xs_, xs_, tw_inv_re_.data(), tw_inv_im_.data(),
                       w1_re_.data(), w1_im_.data(), ys_);
   fft_x_.transform_padded(w1_re_.data(), w1_im_.data(), out_re.data(), out_im.data(), w0_re_.data(), w0_im_.data(),
                           ys_ / kLanes, +1);

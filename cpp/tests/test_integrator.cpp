@@ -70,3 +70,7 @@ TEST(PathIntegrator, ImplausibleVelocityIsRejectedNotLostOrStalling) {
   pi.update(50.0, 0.0, 1.0);             // 500 sub-steps: accepted
   EXPECT_NEAR(pi.position().x(), 50.0, 0.1);
 }
+
+TEST(PathIntegrator, NullNetworkIsRejected) {
+  EXPECT_THROW(PathIntegrator(nullptr, IntegratorParams()), std::invalid_argument);
+}

@@ -248,3 +248,31 @@ TEST(Network, KernelMatchesNearestImageGaussian) {
   int stride = 0;
   EXPECT_THROW(dense.evaluate_kernel({0.0, 0.0}, &stride), std::logic_error);
 }
+
+// The FFT path keeps the activity unnormalized between steps; its accuracy must not depend on
+// the activity's scale (large I, or a total that jumps with a large shift).
+TEST(Network, FastPathAccuracyDoesNotDependOnTheActivityScale) {
+  struct Case { int nx, ny; double I, T, sigma; };
+  for (const std::string& backend : simd_backends()) {
+    set_simd_backend(backend);
+    for (const Case c : {Case{30, 4, 0.3, 0.0, 0.03}, Case{30, 30, 1e12, 0.0, 0.24}, Case{16, 16, 1e-9, 1e-10, 0.24},
+                         Case{12, 12, 1e200, 1e199, 0.24}}) {
+      NetworkParams p = params(c.nx, c.ny);
+      p.I = c.I;
+      p.T = c.T;
+      p.sigma = c.sigma;
+      GridCellNetwork fast(p);
+      p.method = Method::kDense;
+      GridCellNetwork dense(p);
+      double worst = 0.0;
+      for (int k = 0; k < 30; ++k) {
+        const Eigen::Vector2d u = k % 3 == 1 ? Eigen::Vector2d(0.3, 0.1) : Eigen::Vector2d(0.01, 0.0);
+        fast.step(u);
+        dense.step(u);
+        worst = std::max(worst, (fast.activity() - dense.activity()).cwiseAbs().maxCoeff() / dense.activity().maxCoeff());
+      }
+      EXPECT_LT(worst, 2e-11) << c.nx << "x" << c.ny << " I = " << c.I << " sigma = " << c.sigma << " " << backend;
+    }
+  }
+  set_simd_backend("auto");
+}

@@ -166,3 +166,35 @@ TEST_P(TwistedConvolution, RealInverseEqualsComplexInverseForHermitianSpectra) {
     EXPECT_NEAR(out[l], re[l], 1e-12 * n);
   }
 }
+
+// The transforms reuse scratch buffers whose padding rows they never write.  A non-finite value
+// left there by an earlier call must not reach later results.
+TEST(TwistedTorusFft, LeftoversInScratchDoNotReachResults) {
+  for (const std::string& backend : gridnav::simd_backends()) {
+    PerBackend use(backend);
+    for (const auto& [nx, ny] : {TorusSize{8, 5}, TorusSize{30, 7}, TorusSize{30, 9}, TorusSize{10, 6},
+                                 TorusSize{30, 30}, TorusSize{6, 13}}) {
+      const int n = nx * ny;
+      TwistedTorusFft used(nx, ny), fresh(nx, ny);
+      std::vector<double> poison_re(n, 1.0), poison_im(n, 0.0);
+      poison_re[n / 2] = std::nan("");
+      used.forward(poison_re.data(), poison_im.data());  // scratch now holds NaN
+      std::vector<double> spectrum_re(n), spectrum_im(n, 0.0);
+      for (int l = 0; l < n; ++l) spectrum_re[l] = std::sin(0.37 * l);
+      fresh.forward(spectrum_re.data(), spectrum_im.data());  // a Hermitian spectrum
+      std::vector<double> out_used(n), out_fresh(n);
+      used.inverse_real(spectrum_re.data(), spectrum_im.data(), out_used.data());
+      fresh.inverse_real(spectrum_re.data(), spectrum_im.data(), out_fresh.data());
+      for (int l = 0; l < n; ++l) ASSERT_EQ(out_used[l], out_fresh[l]) << nx << "x" << ny << " " << backend;
+      used.forward(poison_re.data(), poison_im.data());
+      std::vector<double> x_used(n), y_used(n, 0.0), x_fresh(n), y_fresh(n, 0.0);
+      for (int l = 0; l < n; ++l) x_used[l] = x_fresh[l] = std::cos(0.11 * l);
+      used.forward(x_used.data(), y_used.data());
+      fresh.forward(x_fresh.data(), y_fresh.data());
+      for (int l = 0; l < n; ++l) {
+        ASSERT_EQ(x_used[l], x_fresh[l]) << nx << "x" << ny << " " << backend;
+        ASSERT_EQ(y_used[l], y_fresh[l]) << nx << "x" << ny << " " << backend;
+      }
+    }
+  }
+}

@@ -106,14 +106,15 @@ class GridCellNetwork {
 
   // FFT method, in the padded layouts of TwistedTorusFft (x-major spatial, row stride ys).
   void step_fft(const Eigen::Vector2d& u, double& total);
-  void compute_kernel(const Eigen::Vector2d& u);  // into kernel_
+  void compute_kernel(const Eigen::Vector2d& u, double gain);  // gain * G into kernel_
   void sync_xmajor();  // ax_ from a_ after set_activity
 
   TwistedTorusFft fft_;
-  AlignedVector ax_;       // relu output of the last step, x-major; a = ax_ * ax_scale_
-  double ax_scale_ = 1.0;
+  AlignedVector ax_;       // relu output of the last step over total_guess_, x-major; a = ax_ / ax_sum_
+  double ax_sum_ = 1.0;    // sum(ax_)
+  double total_guess_ = 1.0;  // the last step's total: next step's relu output is divided by it
   AlignedVector next_x_;   // the next relu output, swapped in only when the step succeeds
-  double a_sum_ = 1.0;     // sum(a) = sum(ax_) ax_scale_ (1 up to rounding)
+  double a_sum_ = 1.0;     // sum(a) (1 up to rounding)
   AlignedVector kernel_;   // G(c_i - c_j + u) over offsets, x-major
   AlignedVector z_re_, z_im_, p_re_, p_im_;  // spectrum (then the row pairs), half product
   AlignedVector pair_mask_re_, pair_mask_im_;  // 1 where row 2r (2r + 1) exists, 0 in the padding

@@ -53,7 +53,7 @@ class PathIntegrator {
 
  private:
   int substeps_for(const Eigen::Vector2d& u) const;  // throws for implausible inputs
-  static int xmajor_stride(const GridCellNetwork& network);
+  static int xmajor_stride(const GridCellNetwork* network);
   Eigen::Vector2d bump_phase() const;  // decoded from the network's current state
 
   std::shared_ptr<GridCellNetwork> network_;

@@ -40,10 +40,11 @@ struct KernelSet {
   void (*fft)(const FftPlan& plan, const double* src_re, const double* src_im, double* dst_re, double* dst_im,
               double* scratch_re, double* scratch_im, int nvec, int sign);
   // dst(c, r) = src(r, c) * tw(c, r) for r < rows, c < cols (both multiples of 4); src row
-  // stride src_stride, dst and tw row stride dst_stride.
-  void (*transpose_twiddle)(const double* src_re, const double* src_im, int rows, int cols, int src_stride,
-                            const double* tw_re, const double* tw_im, double* dst_re, double* dst_im,
-                            int dst_stride);
+  // stride src_stride, dst and tw row stride dst_stride.  Source rows r >= valid_rows are not
+  // read (they count as 0), so whatever a scratch buffer holds there cannot reach the result.
+  void (*transpose_twiddle)(const double* src_re, const double* src_im, int rows, int valid_rows, int cols,
+                            int src_stride, const double* tw_re, const double* tw_im, double* dst_re,
+                            double* dst_im, int dst_stride);
   // Given Z = spectrum of (a + i k) on the twisted torus, (m, kx) at m * z_stride + kx, writes
   // P = scale * (Z(k) + conj Z(-k)) (Z(k) - conj Z(-k)) / i  (= 4 scale A(k) K(k)) for columns
   // kx < p_stride at m * p_stride + kx.  -k of (m, kx) is (h - m mod ny, nx - kx), and
@@ -54,8 +55,8 @@ struct KernelSet {
   // transformed back along y): X(kx, iy) = Y(iy, kx) tw(kx, iy) with tw(kx, 2r) at kx * w_stride
   // + r in tw_even and tw(kx, 2r + 1) in tw_odd, then W(kx, r) = X(kx, 2r) + i X(kx, 2r + 1) for
   // all kx < nx (X(nx - kx) = conj X(kx)), written at kx * w_stride + r for r < w_stride.  Y is
-  // read in whole 4 x 4 blocks of 2 w_stride rows.
-  void (*untwiddle_pack)(const double* y_re, const double* y_im, int nx, int y_stride, const double* tw_even_re,
+  // read in 4 x 4 blocks of its rows iy < ny (rows beyond count as 0).
+  void (*untwiddle_pack)(const double* y_re, const double* y_im, int nx, int ny, int y_stride, const double* tw_even_re,
                          const double* tw_even_im, const double* tw_odd_re, const double* tw_odd_im, double* w_re,
                          double* w_im, int w_stride);
   // out(ix, 2r) = relu(gain Re Q(ix, r) - offset) mask_re(r), out(ix, 2r + 1) likewise with Im

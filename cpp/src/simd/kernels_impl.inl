@@ -112,16 +112,23 @@ inline vd load_reversed(const double* p) {
   return shuffle<1, 0, 3, 2>(swapped, swapped);
 }
 
-// The 4 x 4 block at p (row stride s), transposed: c_i is its column i.  Half-row loads and
+// The 4 x 4 block with rows at q0..q3, transposed: c_i is its column i.  Half-row loads and
 // in-lane unpacks only (lane-crossing shuffles are slow on some AVX2 cores).
-inline void load_transposed4(const double* p, long s, vd& c0, vd& c1, vd& c2, vd& c3) {
-  const vd t0 = load_pair(p, p + 2 * s), t1 = load_pair(p + s, p + 3 * s);
-  const vd t2 = load_pair(p + 2, p + 2 * s + 2), t3 = load_pair(p + s + 2, p + 3 * s + 2);
+inline void load_transposed4(const double* q0, const double* q1, const double* q2, const double* q3, vd& c0, vd& c1,
+                             vd& c2, vd& c3) {
+  const vd t0 = load_pair(q0, q2), t1 = load_pair(q1, q3);
+  const vd t2 = load_pair(q0 + 2, q2 + 2), t3 = load_pair(q1 + 2, q3 + 2);
   c0 = shuffle<0, 4, 2, 6>(t0, t1);
   c1 = shuffle<1, 5, 3, 7>(t0, t1);
   c2 = shuffle<0, 4, 2, 6>(t2, t3);
   c3 = shuffle<1, 5, 3, 7>(t2, t3);
 }
+inline void load_transposed4(const double* p, long s, vd& c0, vd& c1, vd& c2, vd& c3) {
+  load_transposed4(p, p + s, p + 2 * s, p + 3 * s, c0, c1, c2, c3);
+}
+
+// Stands in for rows that do not exist, so that padding never enters a result.
+alignas(32) constexpr double kZeroRow[4] = {0.0, 0.0, 0.0, 0.0};
 
 constexpr double kS3 = 0.86602540378443864676;    // sin(2 pi / 3)
 constexpr double kC5a = 0.30901699437494742410;   // cos(2 pi / 5)
@@ -474,15 +481,23 @@ void fft(const FftPlan& plan, const double* src_re, const double* src_im, double
   }
 }
 
-void transpose_twiddle(const double* src_re, const double* src_im, int rows, int cols, int src_stride,
-                       const double* tw_re, const double* tw_im, double* dst_re, double* dst_im, int dst_stride) {
+void transpose_twiddle(const double* src_re, const double* src_im, int rows, int valid_rows, int cols,
+                       int src_stride, const double* tw_re, const double* tw_im, double* dst_re, double* dst_im,
+                       int dst_stride) {
   for (int r0 = 0; r0 < rows; r0 += kLanes) {
+    const int have = valid_rows - r0;  // rows of this block that exist; the rest read as 0
     for (int c0 = 0; c0 < cols; c0 += kLanes) {
       const double* pr = src_re + static_cast<long>(r0) * src_stride + c0;
       const double* pi = src_im + static_cast<long>(r0) * src_stride + c0;
+      const double* qr[4];
+      const double* qi[4];
+      for (int i = 0; i < kLanes; ++i) {  // rows past valid_rows read as 0
+        qr[i] = i < have ? pr + static_cast<long>(i) * src_stride : kZeroRow;
+        qi[i] = i < have ? pi + static_cast<long>(i) * src_stride : kZeroRow;
+      }
       vd re[4], im[4];
-      load_transposed4(pr, src_stride, re[0], re[1], re[2], re[3]);
-      load_transposed4(pi, src_stride, im[0], im[1], im[2], im[3]);
+      load_transposed4(qr[0], qr[1], qr[2], qr[3], re[0], re[1], re[2], re[3]);
+      load_transposed4(qi[0], qi[1], qi[2], qi[3], im[0], im[1], im[2], im[3]);
       for (int i = 0; i < kLanes; ++i) {
         const long at = static_cast<long>(c0 + i) * dst_stride + r0;
         const vd tr = load(tw_re + at), ti = load(tw_im + at);
@@ -525,21 +540,28 @@ void hermitian_product(const double* z_re, const double* z_im, int nx, int ny, i
   }
 }
 
-void untwiddle_pack(const double* y_re, const double* y_im, int nx, int y_stride, const double* tw_even_re,
+void untwiddle_pack(const double* y_re, const double* y_im, int nx, int ny, int y_stride, const double* tw_even_re,
                     const double* tw_even_im, const double* tw_odd_re, const double* tw_odd_im, double* w_re,
                     double* w_im, int w_stride) {
   const int h = nx / 2;
-  const long pair_rows = 2L * y_stride;  // stride between rows 2r and 2r + 2
   for (int k0 = 0; k0 <= h; k0 += kLanes) {
     for (int r0 = 0; r0 < w_stride; r0 += kLanes) {
       // Columns k0.. of the even rows 2 r0, 2 r0 + 2, ... and of the odd rows, transposed: one
       // vector per kx holding four rows.
-      const long even = 2L * r0 * y_stride + k0, odd = even + y_stride;
+      const double* q[4][4];  // even re, even im, odd re, odd im: row pointers, rows iy >= ny read as 0
+      for (int i = 0; i < kLanes; ++i) {
+        const int iy = 2 * (r0 + i);
+        const long at = static_cast<long>(iy) * y_stride + k0;
+        q[0][i] = iy < ny ? y_re + at : kZeroRow;
+        q[1][i] = iy < ny ? y_im + at : kZeroRow;
+        q[2][i] = iy + 1 < ny ? y_re + at + y_stride : kZeroRow;
+        q[3][i] = iy + 1 < ny ? y_im + at + y_stride : kZeroRow;
+      }
       vd er[4], ei[4], orr[4], oi[4];
-      load_transposed4(y_re + even, pair_rows, er[0], er[1], er[2], er[3]);
-      load_transposed4(y_im + even, pair_rows, ei[0], ei[1], ei[2], ei[3]);
-      load_transposed4(y_re + odd, pair_rows, orr[0], orr[1], orr[2], orr[3]);
-      load_transposed4(y_im + odd, pair_rows, oi[0], oi[1], oi[2], oi[3]);
+      load_transposed4(q[0][0], q[0][1], q[0][2], q[0][3], er[0], er[1], er[2], er[3]);
+      load_transposed4(q[1][0], q[1][1], q[1][2], q[1][3], ei[0], ei[1], ei[2], ei[3]);
+      load_transposed4(q[2][0], q[2][1], q[2][2], q[2][3], orr[0], orr[1], orr[2], orr[3]);
+      load_transposed4(q[3][0], q[3][1], q[3][2], q[3][3], oi[0], oi[1], oi[2], oi[3]);
       for (int i = 0; i < kLanes && k0 + i <= h; ++i) {
         const int kx = k0 + i;
         const long t = static_cast<long>(kx) * w_stride + r0;
