@@ -5,38 +5,22 @@
 //   cmake --build build/bench && ./build/bench/bench/gridnav_bench_pieces [nx ny]
 //   (GRIDNAV_SIMD=generic for the portable kernels)
 #include <algorithm>
-#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
-#include <functional>
 #include <random>
 #include <vector>
 
+#include "best_time.hpp"
 #include "gridnav/network.hpp"
 #include "gridnav/simd.hpp"
 #include "gridnav/torus_fft.hpp"
 #include "simd/kernels.hpp"  // the library's internal kernel set, for the pieces
 
-namespace {
-
-double best_us(const std::function<void()>& body, int reps) {
-  double best = 1e300;
-  for (int trial = 0; trial < 9; ++trial) {
-    const auto t0 = std::chrono::steady_clock::now();
-    for (int k = 0; k < reps; ++k) body();
-    const auto t1 = std::chrono::steady_clock::now();
-    best = std::min(best, std::chrono::duration<double, std::micro>(t1 - t0).count() / reps);
-  }
-  return best;
-}
-
-}  // namespace
-
 int main(int argc, char** argv) {
   using namespace gridnav;
   const int nx = argc > 2 ? std::atoi(argv[1]) : 30, ny = argc > 2 ? std::atoi(argv[2]) : 30;
-  const int reps = 20000;
+  const int reps = 20000, kTrials = 9;
   NetworkParams params;
   params.nx = nx;
   params.ny = ny;
@@ -66,39 +50,39 @@ int main(int argc, char** argv) {
     double us;
   };
   std::vector<Row> rows;
-  const double t_step = best_us([&] { net.step(shifts[next++ & 4095]); }, reps);
+  const double t_step = best_us([&] { net.step(shifts[next++ & 4095]); }, reps, kTrials);
   rows.push_back({"whole step", t_step});
   int stride = 0;
-  rows.push_back({"kernel from the tables", best_us([&] { net.evaluate_kernel(shifts[next++ & 4095], &stride); }, reps)});
+  rows.push_back({"kernel from the tables", best_us([&] { net.evaluate_kernel(shifts[next++ & 4095], &stride); }, reps, kTrials)});
   rows.push_back({"forward transform (x pass, twiddle-transpose, y pass)",
-                  best_us([&] { fft.forward_padded(a_re.data(), a_im.data(), b_re.data(), b_im.data()); }, reps)});
+                  best_us([&] { fft.forward_padded(a_re.data(), a_im.data(), b_re.data(), b_im.data()); }, reps, kTrials)});
   rows.push_back({"  one x pass over the batch of rows",
                   best_us([&] {
                     fft_x.transform_padded(a_re.data(), a_im.data(), b_re.data(), b_im.data(), c_re.data(),
                                            c_im.data(), fft.y_stride() / detail::kLanes, -1);
-                  }, reps)});
+                  }, reps, kTrials)});
   rows.push_back({"  twiddle-transpose",
                   best_us([&] {
                     k.transpose_twiddle(a_re.data(), a_im.data(), fft.x_stride(), nx, fft.y_stride(), fft.y_stride(),
                                         tw_re.data(), tw_im.data(), b_re.data(), b_im.data(), fft.x_stride());
-                  }, reps)});
+                  }, reps, kTrials)});
   rows.push_back({"spectrum product (half spectrum)",
                   best_us([&] {
                     k.hermitian_product(a_re.data(), a_im.data(), nx, ny, fft.x_stride(), 0.25, b_re.data(),
                                         b_im.data(), fft.half_stride());
-                  }, reps)});
+                  }, reps, kTrials)});
   rows.push_back({"Hermitian inverse transform",
-                  best_us([&] { fft.inverse_real_padded(a_re.data(), a_im.data(), b_re.data(), b_im.data()); }, reps)});
+                  best_us([&] { fft.inverse_real_padded(a_re.data(), a_im.data(), b_re.data(), b_im.data()); }, reps, kTrials)});
   rows.push_back({"rectification and sum",
                   best_us([&] {
                     k.relu_unpack(a_re.data(), a_im.data(), nx, fft.pair_stride(), 0.3, 0.05, mask.data(), mask.data(),
                                   b_re.data());
-                  }, reps)});
+                  }, reps, kTrials)});
   rows.push_back({"public activity() after a step (on demand)",
                   best_us([&] {
                     net.step(shifts[next++ & 4095]);
                     net.activity();
-                  }, reps) - t_step});
+                  }, reps, kTrials) - t_step});
 
   std::printf("gridnav step pieces, %d x %d, kernels: %s, us (best of 9 x %d)\n\n", nx, ny, simd_backend().c_str(), reps);
   std::printf("| piece | us | share of the step |\n|---|---:|---:|\n");

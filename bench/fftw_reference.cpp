@@ -9,26 +9,14 @@
 //   /tmp/fftw_reference [nx ny]      (GRIDNAV_SIMD=generic for the portable kernels)
 #include <fftw3.h>
 
-#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
-#include <functional>
 #include <vector>
 
+#include "best_time.hpp"
 #include "gridnav/simd.hpp"
 #include "gridnav/torus_fft.hpp"
-
-static double best_us(const std::function<void()>& body, int reps) {
-  double best = 1e300;
-  for (int trial = 0; trial < 7; ++trial) {
-    const auto t0 = std::chrono::steady_clock::now();
-    for (int k = 0; k < reps; ++k) body();
-    const auto t1 = std::chrono::steady_clock::now();
-    best = std::min(best, std::chrono::duration<double, std::micro>(t1 - t0).count() / reps);
-  }
-  return best;
-}
 
 int main(int argc, char** argv) {
   const int nx = argc > 2 ? std::atoi(argv[1]) : 30, ny = argc > 2 ? std::atoi(argv[2]) : 30;
@@ -52,14 +40,14 @@ int main(int argc, char** argv) {
       oim[ix * ours.y_stride() + iy] = std::cos(0.3 * (ix * ny + iy));
     }
 
-  const double t_fftw = best_us([&] { fftw_execute(plan2d); z[0][0] *= 0.5; }, reps);
+  const double t_fftw = best_us([&] { fftw_execute(plan2d); z[0][0] *= 0.5; }, reps, 7);
   const double t_split = best_us([&] {
     fftw_execute_split_dft(px, re, im, re, im);
     fftw_execute_split_dft(py, re, im, re, im);
     re[0] *= 0.5;
-  }, reps);
-  const double t_fwd = best_us([&] { ours.forward_padded(ore.data(), oim.data(), zre.data(), zim.data()); }, reps);
-  const double t_inv = best_us([&] { ours.inverse_real_padded(zre.data(), zim.data(), qre.data(), qim.data()); }, reps);
+  }, reps, 7);
+  const double t_fwd = best_us([&] { ours.forward_padded(ore.data(), oim.data(), zre.data(), zim.data()); }, reps, 7);
+  const double t_inv = best_us([&] { ours.inverse_real_padded(zre.data(), zim.data(), qre.data(), qim.data()); }, reps, 7);
 
   std::printf("%d x %d, us per transform (best of 7 x %d), ratio to FFTW 2-D interleaved; gridnav kernels: %s\n",
               nx, ny, reps, gridnav::simd_backend().c_str());

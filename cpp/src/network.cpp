@@ -177,8 +177,8 @@ void GridCellNetwork::build_kernel_tables() {
       struct Image { double norm; int n1, n2; };
       std::vector<Image> images;
       double nearest = std::numeric_limits<double>::infinity();
-      for (int n2 = -3; n2 <= 3; ++n2) {
-        for (int n1 = -3; n1 <= 3; ++n1) {
+      for (int n2 = -kImageReach; n2 <= kImageReach; ++n2) {
+        for (int n1 = -kImageReach; n1 <= kImageReach; ++n1) {
           const int kx = -fx + n1 * nx + n2 * (nx / 2);
           const int ky = -fy + n2 * ny;
           const double norm = std::hypot(static_cast<double>(kx) / nx, kHalfSqrt3 * static_cast<double>(ky) / ny);
@@ -197,7 +197,6 @@ void GridCellNetwork::build_kernel_tables() {
   // The factorized form multiplies tiny by huge numbers; use it only where no factor can
   // underflow or overflow (exponents well inside +-700).
   tables_ok_ = worst_exponent < 600.0;
-  class_ptr_.assign(class_gauss_.size(), nullptr);
   // Per row, the classes that can be the nearest image somewhere on it.
   kernel_plan_.clear();
   for (int fx = 0; fx < nx; ++fx) {
@@ -240,8 +239,10 @@ void GridCellNetwork::compute_kernel(const Eigen::Vector2d& u, double gain) {
     for (int fx = 1; fx < nx; ++fx) rx_[fx] = rx_[fx - 1] * step_x;
     ry_[0] = 1.0;
     for (int fy = 1; fy < ny; ++fy) ry_[fy] = ry_[fy - 1] * step_y;
-    for (size_t c = 0; c < class_gauss_.size(); ++c) class_ptr_[c] = class_gauss_[c].data();  // valid in copies too
-    detail::kernels().kernel_from_tables(class_ptr_.data(), class_scale_.data(), kernel_plan_.data(), rx_.data(),
+    // Table pointers gathered per call (not stored), so that copies of the network stay valid.
+    const double* tables[kMaxImageClasses];
+    for (size_t c = 0; c < class_gauss_.size(); ++c) tables[c] = class_gauss_[c].data();
+    detail::kernels().kernel_from_tables(tables, class_scale_.data(), kernel_plan_.data(), rx_.data(),
                                          ry_.data(), nx, ys, kernel_.data());
     return;
   }
@@ -276,7 +277,7 @@ void GridCellNetwork::step_fft(const Eigen::Vector2d& u, double& total) {
                                       params_.T * a_sum_ * c, pair_mask_re_.data(), pair_mask_im_.data(),
                                       next_x_.data());
   total = stored * total_guess_;
-  if (!(total > 0.0) || !std::isfinite(total) || !(stored > 0.0)) return;  // the state stays as it was
+  if (!(total > 0.0) || !std::isfinite(total)) return;  // the state stays as it was
   ax_.swap(next_x_);
   ax_sum_ = stored;
   total_guess_ = total;

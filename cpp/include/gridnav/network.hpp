@@ -127,10 +127,11 @@ class GridCellNetwork {
   // of the classes whose table entry is non-zero, so the kernel is a max over a few dense,
   // vectorizable products.  class_gauss_[c] holds E_c over x-major offsets (0 where image c of
   // that offset cannot be the nearest, and in the padding).
+  static constexpr int kImageReach = 3;  // images n1, n2 in [-3, 3] are candidates
+  static constexpr int kMaxImageClasses = (2 * kImageReach + 1) * (2 * kImageReach + 1);
   bool tables_ok_ = false;
   std::vector<std::pair<int, int>> image_classes_;  // (n1, n2)
   std::vector<AlignedVector> class_gauss_;
-  std::vector<const double*> class_ptr_;
   std::vector<int> kernel_plan_;  // per row, the classes that occur on it (kernels.hpp)
   std::vector<double> class_scale_, rx_;
   AlignedVector ry_;
