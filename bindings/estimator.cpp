@@ -234,9 +234,25 @@ struct OutputColumns {
 
 EstimateOutput make_output(double t, bool valid, double heading, py::handle v_body, py::handle grid_xy,
                            py::handle dr_xy, py::handle grid_cov, py::handle ekf_state, py::handle ekf_cov,
-                           double heading_var, py::handle dvl_cov, bool in_gap) {
+                           double heading_var, py::handle dvl_cov, bool in_gap, double z, double z_var,
+                           py::handle fusion_xy, py::handle fusion_cov, double heading_offset,
+                           double heading_offset_var, double dvl_scale, double dvl_scale_var, double phase_residual) {
   EstimateOutput o;
   o.in_gap = in_gap;
+  o.z = z;
+  o.z_var = z_var;
+  o.heading_offset = heading_offset;
+  o.heading_offset_var = heading_offset_var;
+  o.dvl_scale = dvl_scale;
+  o.dvl_scale_var = dvl_scale_var;
+  o.phase_residual = phase_residual;
+  if (fusion_xy.is_none() != fusion_cov.is_none())
+    throw py::value_error("fusion_xy and fusion_cov must both be given or both be None");
+  if (!fusion_xy.is_none()) {
+    o.has_fusion = true;
+    o.fusion_xy = gridnav_py::as_vector2(fusion_xy, "fusion_xy");
+    o.fusion_cov = as_matrix<2, 2>(fusion_cov, "fusion_cov");
+  }
   o.t = t;
   o.valid = valid;
   o.heading = heading;
@@ -514,7 +530,10 @@ ekf_state (6,) [x, y, yaw, vx, vy, vyaw] and ekf_cov (6, 6), or None when the EK
       .def(py::init(&make_output), py::kw_only(), py::arg("t"), py::arg("valid"), py::arg("heading"),
            py::arg("v_body"), py::arg("grid_xy"), py::arg("dr_xy"), py::arg("grid_cov"),
            py::arg("ekf_state") = py::none(), py::arg("ekf_cov") = py::none(), py::arg("heading_var") = kNaN,
-           py::arg("dvl_cov") = py::none(), py::arg("in_gap") = false)
+           py::arg("dvl_cov") = py::none(), py::arg("in_gap") = false, py::arg("z") = 0.0, py::arg("z_var") = 0.0,
+           py::arg("fusion_xy") = py::none(), py::arg("fusion_cov") = py::none(), py::arg("heading_offset") = 0.0,
+           py::arg("heading_offset_var") = 0.0, py::arg("dvl_scale") = 0.0, py::arg("dvl_scale_var") = 0.0,
+           py::arg("phase_residual") = 0.0)
       .def_readonly("t", &EstimateOutput::t)
       .def_readonly("valid", &EstimateOutput::valid)
       .def_readonly("heading", &EstimateOutput::heading)

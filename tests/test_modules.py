@@ -1,6 +1,7 @@
 """Several grid modules from Python: gridnav.GridModules, the phase decoder, neural noise, and
 `modules` in the estimator configuration (the C++ side is tested in cpp/tests/test_modules.cpp).
 """
+import dataclasses
 import math
 
 import numpy as np
@@ -215,3 +216,18 @@ def test_recorded_cells_are_numbered_one_module_after_the_other():
                                   [est.activity_grid(0).ravel()[5], est.activity_grid(1).ravel()[40]])
     with pytest.raises(ValueError, match=r"cell 512 is outside \[0, 512\)"):
         StreamingEstimator(EstimatorConfig(modules=[1.0, 1.6], nx=16, ny=16, record_cells=[512]))
+
+
+def test_fusion_corrections_move_every_module():
+    """The grid-Kalman fusion's fix corrections move all modules of its own network (and so the
+    decoded position), not only the finest: with three modules the fusion follows the fixes as
+    with one (before this was fixed it ended hundreds of metres off: 204 m RMSE on this run)."""
+    log = simulate(load_scenario("survey_usbl", {"duration_s": 200}), seed=2)
+    config = EstimatorConfig()
+    one = run_log(log, config)
+    three = run_log(log, dataclasses.replace(config, modules=3))
+    assert one.stats["fusion_fixes_accepted"] > 100
+    assert three.stats["fusion_fixes_accepted"] == one.stats["fusion_fixes_accepted"]
+    assert np.max(np.hypot(*(three.fusion_xy - one.fusion_xy).T)) < 0.02
+    assert np.max(np.hypot(*(three.grid_xy - one.grid_xy).T)) < 0.02
+    assert three.stats["phase_decode_failures"] == 0

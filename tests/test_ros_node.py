@@ -45,6 +45,7 @@ from geometry_msgs.msg import Vector3  # noqa: E402
 from PIL import Image as PILImage  # noqa: E402  (pillow: a matplotlib dependency)
 from scipy.spatial.transform import Rotation  # noqa: E402
 
+from gridnav.data import PositionFixes  # noqa: E402
 from gridnav.io import read_bag, rosmsg, write_bag  # noqa: E402
 from gridnav.io.frames import DEFAULT_DVL_STD, FrameConfig, Mounting, yaw_from_quaternion  # noqa: E402
 from gridnav.pipeline import EstimateOutput, EstimatorConfig, StreamingEstimator, run_log  # noqa: E402
@@ -106,6 +107,15 @@ def test_template_yaml_is_the_defaults_and_documents_every_parameter():
     ({"estimator": {"max_gap": 1.0}}, "unknown parameter(s) ['~estimator/max_gap']"),
     ({"estimator": {"max_gap_s": -1.0}}, "max_gap_s must be a finite number > 0"),
     ({"estimator": {"process_noise_covariance": [1.0] * 5}}, "must have 6 entries"),
+    ({"fix_topics": "/usbl/pose"}, "~fix_topics must be a list of strings, got '/usbl/pose'"),
+    ({"fix_topics": ["/usbl/pose", "/dvl/twist"]}, "~dvl_topic and ~fix_topics[1] name the same topic"),
+    ({"depth_topic": "/imu/data"}, "~imu_topic and ~depth_topic name the same topic"),
+    ({"fix_std": 0.0}, "~fix_std must be a finite number of metres > 0, got 0.0"),
+    ({"datum": [47.6]}, "~datum: datum must be 2 or 3 finite numbers LAT,LON[,ALT]"),
+    ({"datum": [147.6, -122.3]}, "~datum: datum latitude must lie in [-90, 90] deg"),
+    ({"water_density": 1.025}, "~water_density must be in kg/m^3 between 500 and 2000"),
+    ({"atmospheric_pressure": 1013.25}, "~atmospheric_pressure is in Pa: 1013.25 looks like hPa"),
+    ({"publish_tf": True, "tf_source": "fusion", "estimator": {"fusion": False}}, "~estimator/fusion is false"),
 ])
 def test_bad_parameters_raise_a_value_error_naming_them(params, expected):
     with pytest.raises(ValueError) as err:
@@ -193,6 +203,76 @@ def test_node_conversion_equals_the_bag_reader(sim_log, tmp_path):
     np.testing.assert_allclose(log.imu.yaw, sim_log.imu.yaw, atol=1e-9)
 
 
+@pytest.fixture(scope="module")
+def survey_log():
+    """2.5 min of the USBL survey (GPS at the surface, then USBL 0.3-2 s late, 10 Hz pressure),
+    with a rolling and pitching vehicle so that the attitude matters."""
+    log = simulate(load_scenario("survey_usbl", {"duration_s": 150}), seed=1)
+    for samples in (log.dvl, log.imu, log.truth, log.fixes, log.depth):
+        samples.t = samples.t + T0
+    log.fixes.arrival = log.fixes.arrival + T0
+    log.imu.roll = 0.2 * np.sin(0.5 * (log.imu.t - T0))
+    log.imu.pitch = -0.15 * np.cos(0.3 * (log.imu.t - T0))
+    return log
+
+
+def _messages(path: Path, topics) -> dict:
+    bag = rosbag.Bag(str(path))
+    try:
+        msgs = {topic: [] for topic in topics}
+        for topic, msg, _ in bag.read_messages(topics=list(msgs)):
+            msgs[topic].append(msg)
+    finally:
+        bag.close()
+    return msgs
+
+
+def test_node_converts_fixes_depth_and_attitude_as_the_bag_reader(survey_log, tmp_path):
+    """Fix (PoseWithCovarianceStamped in NED, NavSatFix about the first fix), pressure and IMU
+    roll/pitch messages converted by the node's functions equal read_bag's samples."""
+    frames = FrameConfig(world="ned", body="frd")
+    path = write_bag(survey_log, tmp_path / "survey.bag", frames=frames)
+    fix_topics = ["/usbl/pose", "/gps/fix"]
+    msgs = _messages(path, fix_topics + ["/pressure", "/imu/data"])
+    log = read_bag(path, frames=frames, fix_topics=fix_topics, depth_topic="/pressure")
+    datum, converted = None, []
+    for topic in fix_topics:  # the GPS fixes come first in time: the datum is the first of them
+        for msg in msgs[topic]:
+            t = inputs.sample_time(msg.header.stamp, 0, False)[0]
+            conv = inputs.convert_fix(msg, msg._type, t, topic, frames, 2.0, datum)
+            datum = conv.datum
+            assert conv.skipped == "" and conv.fix is not None
+            converted.append(conv.fix)
+    assert datum == pytest.approx(tuple(log.report["datum"][k] for k in ("lat_deg", "lon_deg", "alt_m")))
+    order = np.argsort([f.t for f in converted], kind="stable")
+    converted = [converted[i] for i in order]
+    assert len(converted) == len(log.fixes) and {f.source for f in converted} == set(fix_topics)
+    np.testing.assert_array_equal([f.t for f in converted], log.fixes.t)
+    assert [f.source for f in converted] == list(log.fixes.source)
+    _same([f.position for f in converted], log.fixes.xyz)
+    _same([f.cov for f in converted], log.fixes.cov)
+    depth = [inputs.convert_depth(m, m._type, inputs.sample_time(m.header.stamp, 0, False)[0], frames,
+                                  1025.0, 101325.0) for m in msgs["/pressure"]]
+    assert len(depth) == len(log.depth) > 1000
+    _same([d.t for d in depth], log.depth.t)
+    _same([d.depth for d in depth], log.depth.depth)
+    _same([d.var for d in depth], log.depth.var)
+    imu = [inputs.convert_imu(m, inputs.sample_time(m.header.stamp, 0, False)[0], frames) for m in msgs["/imu/data"]]
+    for name in ("roll", "pitch", "yaw"):
+        _same([getattr(s, name) for s in imu], getattr(log.imu, name))
+    np.testing.assert_allclose([s.roll for s in imu], survey_log.imu.roll, atol=1e-9)
+    # A pressure in hPa is refused with the reader's explanation; a NaN depth is skipped.
+    msg = msgs["/pressure"][0]
+    msg.fluid_pressure = 1013.0
+    with pytest.raises(ValueError, match="publishes another unit"):
+        inputs.convert_depth(msg, msg._type, T0, frames, 1025.0, 101325.0)
+    msg.fluid_pressure = float("nan")
+    assert inputs.convert_depth(msg, msg._type, T0, frames, 1025.0, 101325.0) is None
+    gps = msgs["/gps/fix"][0]
+    gps.status.status = -1  # NO_FIX
+    assert inputs.convert_fix(gps, gps._type, T0, "/gps/fix", frames, 2.0, None).skipped == "no_fix"
+
+
 def test_zero_stamp_falls_back_to_receive_time_and_receive_time_mode():
     stamp = rospy.Time(0, 0)
     assert inputs.sample_time(stamp, 5_000_000_123, False) == (5.000000123, True)
@@ -201,10 +281,10 @@ def test_zero_stamp_falls_back_to_receive_time_and_receive_time_mode():
     assert inputs.sample_time(stamp, 9_000_000_000, True) == (9.0, False)
 
 
-def _output(valid=True, dvl_cov=None):
+def _output(valid=True, dvl_cov=None, **extra):
     return EstimateOutput(
         t=T0 + 1.5, valid=valid, heading=math.pi / 2, v_body=np.array([0.3, -0.1, 0.02]),
-        heading_var=3e-4, dvl_cov=dvl_cov,
+        heading_var=3e-4, dvl_cov=dvl_cov, z=-3.5, z_var=0.0025, **extra,
         grid_xy=np.array([1.25, -2.5]), dr_xy=np.array([1.0, -2.0]),
         grid_cov=np.array([[0.04, 0.01], [0.01, 0.09]]),
         ekf_state=np.array([1.5, -2.25, 0.5, 0.31, -0.09, 0.02]),
@@ -217,11 +297,11 @@ def test_grid_odometry_carries_the_estimate_and_its_covariance():
     assert (msg.header.frame_id, msg.child_frame_id) == ("odom", "base_link")
     assert msg.header.stamp.to_nsec() == rosmsg.seconds_to_ns(T0 + 1.5)
     p, q = msg.pose.pose.position, msg.pose.pose.orientation
-    assert (p.x, p.y, p.z) == (1.25, -2.5, 0.0)
+    assert (p.x, p.y, p.z) == (1.25, -2.5, -3.5)  # z from the vertical channel (depth 3.5 m)
     assert math.isclose(2 * math.atan2(q.z, q.w), math.pi / 2, abs_tol=1e-12) and q.x == q.y == 0
     P = np.array(msg.pose.covariance).reshape(6, 6)
     np.testing.assert_array_equal(P[:2, :2], [[0.04, 0.01], [0.01, 0.09]])
-    assert P[5, 5] == 3e-4 and P[2, 2] == P[3, 3] == P[4, 4] == outputs.UNKNOWN_VARIANCE
+    assert P[5, 5] == 3e-4 and P[2, 2] == 0.0025 and P[3, 3] == P[4, 4] == outputs.UNKNOWN_VARIANCE
     assert np.count_nonzero(P - np.diag(np.diag(P))) == 2  # only the x-y cross terms
     assert (msg.twist.twist.linear.x, msg.twist.twist.linear.y) == (0.3, -0.1)
     Tw = np.array(msg.twist.covariance).reshape(6, 6)
@@ -245,10 +325,28 @@ def test_ekf_odometry_maps_state_and_covariance():
     idx = [0, 1, 5]
     np.testing.assert_array_equal(P[np.ix_(idx, idx)], out.ekf_cov[:3, :3])
     np.testing.assert_array_equal(T[np.ix_(idx, idx)], out.ekf_cov[3:, 3:])
-    assert P[2, 2] == T[2, 2] == outputs.UNKNOWN_VARIANCE and P[0, 2] == 0.0
+    assert T[2, 2] == outputs.UNKNOWN_VARIANCE and P[0, 2] == 0.0
+    assert msg.pose.pose.position.z == -3.5 and P[2, 2] == 0.0025  # the shared vertical channel
     tf = outputs.transform(msg)
     assert (tf.header.frame_id, tf.child_frame_id) == ("odom", "base_link")
-    assert (tf.transform.translation.x, tf.transform.translation.y) == (1.5, -2.25)
+    assert (tf.transform.translation.x, tf.transform.translation.y, tf.transform.translation.z) == (1.5, -2.25, -3.5)
+
+
+def test_fusion_odometry_carries_the_fusion_and_its_heading():
+    """~fusion/odom: the fusion's position and covariance, heading = IMU yaw + heading offset
+    (wrapped), its variance the sum; z and the twist as the grid estimate's."""
+    out = _output(dvl_cov=np.diag([0.0004, 0.0009, 0.0016]), fusion_xy=np.array([2.0, -1.0]),
+                  fusion_cov=np.array([[0.5, 0.1], [0.1, 0.7]]), heading_offset=math.pi / 2 + 0.25,
+                  heading_offset_var=0.01)
+    msg = outputs.fusion_odometry(out, "odom", "base_link")
+    p, q = msg.pose.pose.position, msg.pose.pose.orientation
+    assert (p.x, p.y, p.z) == (2.0, -1.0, -3.5)
+    assert math.isclose(2 * math.atan2(q.z, q.w), -math.pi + 0.25, abs_tol=1e-12)  # pi + 0.25 wrapped
+    P = np.array(msg.pose.covariance).reshape(6, 6)
+    np.testing.assert_array_equal(P[:2, :2], [[0.5, 0.1], [0.1, 0.7]])
+    assert math.isclose(P[5, 5], 3e-4 + 0.01) and P[2, 2] == 0.0025
+    grid = outputs.grid_odometry(out, "odom", "base_link")
+    assert msg.twist == grid.twist and msg.header == grid.header
 
 
 def test_activity_image_encodings():
@@ -264,6 +362,19 @@ def test_activity_image_encodings():
     assert (raw.step, raw.is_bigendian) == (80, 0)
     np.testing.assert_allclose(np.frombuffer(raw.data, dtype="<f4").reshape(16, 20), a, rtol=1e-6)
     assert math.isclose(float(np.frombuffer(raw.data, dtype="<f4").sum()), 1.0, rel_tol=1e-5)
+
+
+def test_activity_image_of_several_modules_puts_them_side_by_side():
+    est = StreamingEstimator(EstimatorConfig(nx=20, ny=16, ekf=False, fusion=False, modules=3))
+    sheets = [est.activity_grid(m) for m in range(est.module_count)]
+    assert len(sheets) == 3 and not np.allclose(sheets[0], sheets[1])
+    mono = outputs.activity_image(sheets, T0, "mono8")
+    assert (mono.height, mono.width, mono.step) == (16, 60, 60)
+    pixels = np.frombuffer(mono.data, dtype=np.uint8).reshape(16, 60)
+    for m, a in enumerate(sheets):  # each module scaled to its own peak
+        np.testing.assert_array_equal(pixels[:, 20 * m:20 * (m + 1)], np.rint(a / a.max() * 255.0))
+    raw = outputs.activity_image(sheets, T0, "32FC1")
+    np.testing.assert_allclose(np.frombuffer(raw.data, dtype="<f4").reshape(16, 60), np.hstack(sheets), rtol=1e-6)
 
 
 def test_dynamic_message_classes_match_the_real_definitions():
@@ -827,3 +938,165 @@ def test_help_needs_no_master():
                           timeout=60)
     assert done.returncode == 0, done.stderr
     assert "~dvl_topic" in done.stdout and "~estimator/" in done.stdout
+
+
+#: The survey nodes: name -> extra private parameters (the second runs three grid modules).
+SURVEY_NODES = {"gridnav_fixes": [], "gridnav_modules": ["_estimator/modules:=3"]}
+SURVEY_FIX_TOPICS = ["/usbl/pose", "/gps/fix"]
+SURVEY_PLAY_RATE = 5
+
+
+def _xy(msgs: list) -> np.ndarray:
+    return np.array([[m["pose"]["pose"]["position"]["x"], m["pose"]["pose"]["position"]["y"]] for m in msgs])
+
+
+def _in_flight(res, log, margin: float = 1.0) -> np.ndarray:
+    """Rows of res whose stamp lies between a fix's measurement and its arrival (+ margin, s of
+    log time): there the node has published before the fix came, the replay (every fix at its
+    measurement time) after it.  The margin (0.2 s of wall time at 5x) covers the delivery
+    jitter between topics: rospy delivers each topic on its own connection and thread, so a fix
+    recorded before an IMU message may still reach the estimator after it.  Depth samples are
+    recorded at their stamps, between DVL stamps: never late."""
+    t = res.t
+    late = np.zeros(len(t), dtype=bool)
+    for a, b in zip(log.fixes.t, log.fixes.arrival):
+        late |= (t >= a) & (t <= b + margin)
+    return late
+
+
+@pytest.fixture(scope="module")
+def survey_bag(survey_log, tmp_path_factory):
+    """A 100 s piece of the survey as a bag (GPS at the surface, then USBL, pressure), and the
+    offline replay of each survey node's configuration."""
+    log = simulate(load_scenario("survey_usbl", {"duration_s": 100}), seed=1)
+    for samples in (log.dvl, log.imu, log.truth, log.fixes, log.depth):
+        samples.t = samples.t + T0
+    log.fixes.arrival = log.fixes.arrival + T0
+    # The pressure sensor ticks between DVL pings (unsynchronized sensors): a depth sample
+    # stamped with a DVL sample's own stamp races it through the node's two callback threads.
+    log.depth.t = log.depth.t + 0.05
+    # No fix in the last 6 s: every fix has arrived well before the data ends, so the outputs
+    # from then on must equal the replay's (every re-run reproduced the on-time result).
+    f = log.fixes
+    keep = f.arrival < log.dvl.t[-1] - 6.0
+    log.fixes = PositionFixes(t=f.t[keep], xyz=f.xyz[keep], cov=f.cov[keep], arrival=f.arrival[keep],
+                              source=[src for src, k in zip(f.source, keep) if k])
+    log.imu.roll = 0.2 * np.sin(0.5 * (log.imu.t - T0))
+    log.imu.pitch = -0.15 * np.cos(0.3 * (log.imu.t - T0))
+    path = write_bag(log, tmp_path_factory.mktemp("survey") / "survey.bag")
+    read = read_bag(path, dvl_topic="/dvl/twist", imu_topic="/imu/data", fix_topics=SURVEY_FIX_TOPICS,
+                    depth_topic="/pressure")
+    expected = {"gridnav_fixes": run_log(read, CONFIG),
+                "gridnav_modules": run_log(read, dataclasses.replace(CONFIG, modules=3))}
+    return path, read, expected
+
+
+def test_node_with_fixes_and_depth_matches_offline_replay_and_takes_an_initial_pose(
+        ros_graph, survey_bag, played_bag):
+    """Two nodes with USBL and GPS fixes and pressure depth (one with three grid modules) on a
+    bag played at 5x: every output equals `gridnav replay`'s except where a late fix or depth
+    sample was still on its way (the node published before it came, see node.py), the last
+    ones included; z from depth and ~fusion/odom too; the fix diagnostics count what replay
+    counted.  Then an /initialpose restarts one node, and the circle bag played after it gives
+    the replay started at that pose."""
+    graph = ros_graph
+    bag, log, expected = survey_bag
+    common = ["_dvl_topic:=/dvl/twist", f"_fix_topics:=[{', '.join(SURVEY_FIX_TOPICS)}]", "_depth_topic:=/pressure",
+              f"_estimator/max_latency_s:={CONFIG.max_latency_s}", "_diagnostics_rate:=5.0",
+              "_activity_image_encoding:=32FC1", "_activity_image_rate:=5.0"]
+    for node, extra in SURVEY_NODES.items():
+        graph.start(node, [sys.executable, NODE_SCRIPT, f"__name:={node}"] + common + extra)
+    inputs_ = ["/imu/data", "/dvl/twist", "/pressure"] + SURVEY_FIX_TOPICS
+    graph.wait_until(lambda: all({f"/{n}" for n in SURVEY_NODES} <= graph.subscribers(t) for t in inputs_)
+                     and {f"/{n}" for n in SURVEY_NODES} <= graph.subscribers("/initialpose"),
+                     30.0, "the nodes' subscriptions")
+    out, ready = graph.dir / "record.jsonl", graph.dir / "record.ready"
+    topics = [f"/{n}/{e}/odom" for n in SURVEY_NODES for e in ("grid", "ekf", "fusion")]
+    graph.start("recorder", [sys.executable, RECORDER, "--out", out, "--ready", ready, *topics,
+                             "/gridnav_modules/activity", "/diagnostics=2"])
+    graph.wait_until(ready.exists, 30.0, "the recorder's connections")
+    cmd = ["rosbag", "play", "-q", "--wait-for-subscribers", "-d", "1", "-r", SURVEY_PLAY_RATE, "--queue", 10000,
+           bag, "--topics", *inputs_]
+    player = graph.start("play", cmd)
+    graph.wait_until(lambda: player.poll() is not None, 120.0, "rosbag play to finish")
+    assert player.returncode == 0, graph.logs()
+
+    def count(topic):
+        return sum(r["topic"] == topic for r in _records(out))
+
+    graph.wait_until(lambda: all(count(f"/{n}/grid/odom") >= len(expected[n].t) for n in SURVEY_NODES), 20.0,
+                     "all outputs")
+    time.sleep(0.5)  # a last diagnostics round
+    records = _records(out)
+    for node in SURVEY_NODES:
+        res = expected[node]
+        msgs = {e: [r["msg"] for r in records if r["topic"] == f"/{node}/{e}/odom"] for e in ("grid", "ekf", "fusion")}
+        assert all(len(m) == len(res.t) for m in msgs.values()), (node, {e: len(m) for e, m in msgs.items()},
+                                                                   len(res.t), graph.logs())
+        stamps = np.array([m["header"]["stamp"] for m in msgs["grid"]])
+        np.testing.assert_array_equal(stamps, [rosmsg.seconds_to_ns(t) for t in res.t])
+        settled = ~_in_flight(res, log)
+        assert np.all(settled[-20:]) and np.count_nonzero(~settled) > 0.5 * len(res.t)
+        for key, ref in (("grid", res.grid_xy), ("ekf", res.ekf_xy), ("fusion", res.fusion_xy)):
+            xy = _xy(msgs[key])
+            bad = np.nonzero(settled & (np.max(np.abs(xy - ref), axis=1) > 1e-6))[0]
+            assert bad.size == 0, (node, key, bad, res.t[bad] - res.t[0], np.abs(xy - ref)[bad])
+        z = np.array([m["pose"]["pose"]["position"]["z"] for m in msgs["grid"]])
+        assert np.max(np.abs(z[settled] - res.z[settled])) <= 1e-6
+        # Floating 0.1 m deep; the roll and pitch added to the log (not flown by the simulator)
+        # tilt the DVL velocity into a vertical one that the depth keeps within 0.2 m.
+        assert abs(res.z[-1] + log.depth.depth[-1]) < 0.2 and res.z[-1] < -0.05
+        for key in ("ekf", "fusion"):
+            np.testing.assert_array_equal([m["pose"]["pose"]["position"]["z"] for m in msgs[key]], z)
+        zvar = np.array([m["pose"]["covariance"][14] for m in msgs["grid"]])
+        np.testing.assert_allclose(zvar[settled], res.z_var[settled], rtol=1e-9, atol=1e-15)
+        assert np.max(np.hypot(*(res.grid_xy - res.dr_xy).T)) > 0.05  # the fixes moved the estimate
+        values = _estimator_values(records, node)
+        fixes = _statuses(records, node, "fix input")[-1]
+        depth = _statuses(records, node, "depth input")[-1]
+        assert fixes[4]["fixes_received"] == str(len(log.fixes)), fixes
+        for key in ("grid_fixes_accepted", "ekf_fixes_accepted", "fusion_fixes_accepted", "grid_fixes_rejected"):
+            assert fixes[4][key] == str(res.stats[key]), (key, fixes[4], res.stats[key])
+        assert int(fixes[4]["reruns"]) > 0 and int(values["outputs_revised"]) > 0  # late USBL fixes re-ran
+        assert fixes[4]["datum"] == "{:.8f}, {:.8f}, {:.3f}".format(
+            *(log.report["datum"][k] for k in ("lat_deg", "lon_deg", "alt_m")))
+        assert "/usbl/pose last_decision" in fixes[4]
+        assert any(st[2] == 0 and st[3].startswith("receiving") for st in _statuses(records, node, "depth input"))
+        assert depth[2] == 1 and "stalled" in depth[3], depth  # after the playback (wall time goes on)
+        assert depth[4]["depth_received"] == str(len(log.depth))
+        assert values["grid_modules"] == str(res.stats.get("modules", 3 if node == "gridnav_modules" else 1))
+    modules = _estimator_values(records, "gridnav_modules")
+    assert float(modules["phase_residual"]) < CONFIG.phase_tolerance
+    image = [r["msg"] for r in records if r["topic"] == "/gridnav_modules/activity"][-1]
+    assert (image["height"], image["width"]) == (30, 90)  # three 30 x 30 modules side by side
+    sheets = np.frombuffer(bytes(image["data"]), dtype="<f4").reshape(30, 3, 30)
+    np.testing.assert_allclose(sheets.sum(axis=(0, 2)), 1.0, rtol=1e-5)
+
+    # An initial pose (rviz's 2D Pose Estimate) restarts gridnav_fixes there; the circle bag then
+    # gives the replay started at that pose (x, y, std from the covariance, z).
+    pose = ("{header: {frame_id: odom}, pose: {pose: {position: {x: 10.0, y: 20.0, z: -5.0}, "
+            "orientation: {w: 1.0}}, covariance: [0.25, 0, 0, 0, 0, 0, 0, 0.16, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, "
+            "0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0.07]}}")
+    pub = graph.start("initialpose", ["rostopic", "pub", "-1", "/initialpose",
+                                      "geometry_msgs/PoseWithCovarianceStamped", pose])
+    graph.wait_until(lambda: pub.poll() is not None, 30.0, "rostopic pub -1 /initialpose")
+    graph.wait_until(lambda: _estimator_values(_records(out), "gridnav_fixes").get("initial_poses") == "1", 10.0,
+                     "the initial pose to be taken")
+    n_before = count("/gridnav_fixes/grid/odom")
+    circle_bag, circle_expected = played_bag
+    circle = circle_expected["/dvl/twist"][0]
+    replay = run_log(read_bag(circle_bag, dvl_topic="/dvl/twist", imu_topic="/imu/data"),
+                     dataclasses.replace(CONFIG, initial_position=(10.0, 20.0), initial_position_std=0.5,
+                                         initial_z=-5.0))
+    player = graph.start("play_circle", ["rosbag", "play", "-q", "--wait-for-subscribers", "-d", "1", "-r", PLAY_RATE,
+                                         "--queue", 1000, circle_bag, "--topics", "/dvl/twist", "/imu/data"])
+    graph.wait_until(lambda: player.poll() is not None, 90.0, "rosbag play of the circle to finish")
+    assert player.returncode == 0, graph.logs()
+    graph.wait_until(lambda: count("/gridnav_fixes/grid/odom") >= n_before + len(circle.t), 20.0, "circle outputs")
+    grid = [r["msg"] for r in _records(out) if r["topic"] == "/gridnav_fixes/grid/odom"][n_before:]
+    xy = _xy(grid)
+    assert len(grid) == len(replay.t) and np.max(np.abs(xy - replay.grid_xy)) <= 1e-6
+    np.testing.assert_allclose(xy - [10.0, 20.0], circle.grid_xy, atol=1e-6)  # the same path, moved
+    cov0 = np.array(grid[0]["pose"]["covariance"]).reshape(6, 6)
+    assert cov0[0, 0] >= 0.25 and grid[0]["pose"]["pose"]["position"]["z"] == pytest.approx(-5.0, abs=0.01)
+    assert _estimator_values(_records(out), "gridnav_fixes")["estimator_resets"] == "1"

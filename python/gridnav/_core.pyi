@@ -1005,7 +1005,7 @@ class EstimateOutput:
     of these inputs, published with the grid estimate (the network has no uncertainty of its own);
     ekf_state (6,) [x, y, yaw, vx, vy, vyaw] and ekf_cov (6, 6), or None when the EKF is off.
     """
-    def __init__(self, *, t: typing.SupportsFloat | typing.SupportsIndex, valid: bool, heading: typing.SupportsFloat | typing.SupportsIndex, v_body: typing.Any, grid_xy: typing.Any, dr_xy: typing.Any, grid_cov: typing.Any, ekf_state: typing.Any = None, ekf_cov: typing.Any = None, heading_var: typing.SupportsFloat | typing.SupportsIndex = ..., dvl_cov: typing.Any = None, in_gap: bool = False) -> None:
+    def __init__(self, *, t: typing.SupportsFloat | typing.SupportsIndex, valid: bool, heading: typing.SupportsFloat | typing.SupportsIndex, v_body: typing.Any, grid_xy: typing.Any, dr_xy: typing.Any, grid_cov: typing.Any, ekf_state: typing.Any = None, ekf_cov: typing.Any = None, heading_var: typing.SupportsFloat | typing.SupportsIndex = ..., dvl_cov: typing.Any = None, in_gap: bool = False, z: typing.SupportsFloat | typing.SupportsIndex = 0.0, z_var: typing.SupportsFloat | typing.SupportsIndex = 0.0, fusion_xy: typing.Any = None, fusion_cov: typing.Any = None, heading_offset: typing.SupportsFloat | typing.SupportsIndex = 0.0, heading_offset_var: typing.SupportsFloat | typing.SupportsIndex = 0.0, dvl_scale: typing.SupportsFloat | typing.SupportsIndex = 0.0, dvl_scale_var: typing.SupportsFloat | typing.SupportsIndex = 0.0, phase_residual: typing.SupportsFloat | typing.SupportsIndex = 0.0) -> None:
         ...
     def __repr__(self) -> str:
         ...

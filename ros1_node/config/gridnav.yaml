@@ -21,6 +21,36 @@ dvl_type: auto
 # orientation_covariance[0] == -1 are ignored and counted); angular_velocity z feeds the EKF
 # when estimator/use_yaw_rate is true and angular_velocity_covariance[0] != -1.
 imu_topic: /imu/data
+# Position-fix topics (USBL, GPS, markers), a list; [] = none. Types (taken from the publisher):
+# sensor_msgs/NavSatFix (to local ENU about ~datum; status NO_FIX skipped and counted),
+# geometry_msgs/PoseWithCovarianceStamped, nav_msgs/Odometry (position part), PoseStamped and
+# PointStamped (these with ~fix_std). Poses are in the world frame of ~frames/world; each fix
+# is applied at its header stamp (a late acoustic fix re-runs the recent history), gated
+# (~estimator/fix_rejection_threshold) by every estimator but dead reckoning. Example:
+# [/usbl/pose, /gps/fix]
+fix_topics: []
+# m, std of a fix without a usable covariance (PoseStamped, PointStamped, an unknown or
+# all-zero covariance).
+fix_std: 2.0
+# ENU origin of NavSatFix fixes: [lat deg, lon deg] or [lat deg, lon deg, alt m];
+# [] = the first NavSatFix received with a fix (logged; set it to get the same frame after a
+# restart, and to put NavSatFix fixes and pose fixes in one frame).
+datum: []
+# Depth topic; "" = none. Types: sensor_msgs/FluidPressure (absolute Pa, as a Bar30 on a
+# BlueROV2 publishes), std_msgs/Float64 (depth in m, positive down; stamped on receipt), or
+# the z of a PoseWithCovarianceStamped / PoseStamped / PointStamped / Odometry. Depth gives z
+# in every odometry (z = -depth).
+depth_topic: ""
+# kg/m^3, density of the water for FluidPressure (sea water 1025, fresh water 997-1000).
+water_density: 1025.0
+# Pa, atmospheric pressure subtracted from FluidPressure (0 when the sensor reports gauge
+# pressure).
+atmospheric_pressure: 101325.0
+# Initial pose topic, geometry_msgs/PoseWithCovarianceStamped in odom_frame (rviz's
+# "2D Pose Estimate" publishes /initialpose); "" = none. A message restarts the estimator at
+# its position (x, y, z; std from the x/y covariance); the heading stays the IMU's. The same
+# at start-up: estimator/initial_position, initial_position_std, initial_z.
+initial_pose_topic: /initialpose
 # Time source of every sample: false = header stamps (deterministic; what `gridnav replay`
 # uses), true = ROS time at reception. A zero header stamp always falls back to reception.
 use_receive_time: false
@@ -44,26 +74,32 @@ frames:
   imu_mounting: identity
 
 # ---------------------------------------------------------------------------- outputs
-# Frame ids of ~grid/odom and ~ekf/odom (nav_msgs/Odometry): pose in odom_frame, twist in
-# base_link_frame (REP-105). tf2 frame ids, no leading '/'.
+# Frame ids of ~grid/odom, ~ekf/odom and ~fusion/odom (nav_msgs/Odometry): pose in odom_frame,
+# twist in base_link_frame (REP-105); pose z from depth in each. tf2 frame ids, no leading '/'.
 odom_frame: odom
 base_link_frame: base_link
 # Broadcast odom_frame -> base_link_frame on /tf from one estimator. Off by default: enable
 # only when no other node (robot_localization, the autopilot bridge) publishes that transform.
 publish_tf: false
-# Which estimate drives the TF: grid | ekf (ekf needs estimator/ekf: true).
+# Which estimate drives the TF: grid | ekf | fusion (ekf needs estimator/ekf: true, fusion
+# estimator/fusion: true).
 tf_source: grid
 # Odometry is published once per processed DVL sample (the DVL rate, like `gridnav replay`);
-# there is no rate to set for it.
+# there is no rate to set for it. Outputs a late fix revised are not published again.
 # Network activity image ~activity (sensor_msgs/Image, height ny, width nx, row iy, column
-# ix; header.frame_id "gridnav_sheet", a fixed name, not a tf frame): rate in Hz (wall clock;
+# ix; with M grid modules width M * nx, the modules side by side, the finest first;
+# header.frame_id "gridnav_sheet", a fixed name, not a tf frame): rate in Hz (wall clock;
 # 0 = off; published only while someone subscribes).
 activity_image_rate: 2.0
-# Image encoding: mono8 (scaled so the peak is 255) | 32FC1 (raw activity, sums to 1).
+# Image encoding: mono8 (each module scaled so its peak is 255) | 32FC1 (raw activity, each
+# module sums to 1).
 activity_image_encoding: mono8
 # /diagnostics (diagnostic_msgs/DiagnosticArray, via diagnostic_updater) rate in Hz (wall
 # clock): DVL input, IMU input and estimator status (the estimator's counters, drops since the
-# last report; WARN while DVL samples wait longer than sensor_timeout for heading).
+# last report; WARN while DVL samples wait longer than sensor_timeout for heading; with several
+# grid modules the phase residual, re-anchorings and failed decodes), and when configured fix
+# input (counts, each estimator's last decision, WARN on rejections since the last report) and
+# depth input (judged like the DVL).
 diagnostics_rate: 1.0
 # Seconds of ROS time without a message before a sensor is reported: ERROR "absent" (none
 # since start) or WARN "stalled" (none lately), with a log warning every 10 s. The node keeps

@@ -87,12 +87,12 @@ FixGate::Result GridKalmanFusion::apply_fix(const Eigen::Vector2d& z, const Eige
     A.leftCols<2>() -= K;
     const Matrix4d P_new = (A * P_).eval() * A.transpose() + (K * R).eval() * K.transpose();
     P_ = 0.5 * (P_new + P_new.transpose());
-    own_->integrator().shift(delta.head<2>());
+    own_->move(delta.head<2>());  // every module, not only the finest
     heading_offset_ += delta(2);
     scale_ += delta(3);
     // The error state is reset to zero; its covariance is kept (the reset's Jacobian is ~I).
   } else if (result.decision == FixDecision::kRecovered) {
-    own_->integrator().shift(y);
+    own_->move(y);
     P_.topRows<2>().setZero();
     P_.leftCols<2>().setZero();
     P_.topLeftCorner<2, 2>() = R;

@@ -1,24 +1,27 @@
-"""One DVL or IMU message -> one estimator sample, exactly as the bag reader converts it.
+"""One DVL, IMU, fix or depth message -> one estimator sample, exactly as the bag reader converts it.
 
 The node calls the bag reader's own steps on a one-message batch: the field extraction
 (``rosmsg.dvl_fields`` / ``rosmsg.imu_fields``, which read rospy and rosbags messages alike),
-then ``gridnav.io.bag.convert_dvl_fields`` / ``convert_imu_fields`` (the unknown-covariance rule, the
-REP-145 orientation check, the frame chain of :mod:`gridnav.io.frames`).  So a live message
+then ``gridnav.io.bag.convert_dvl_fields`` / ``convert_imu_fields`` / ``convert_fix_fields`` /
+``convert_depth_fields`` (the unknown-covariance rule, the REP-145 orientation check, the frame
+chain of :mod:`gridnav.io.frames`, NavSatFix about a datum, pressure to depth).  So a live message
 and the same message read from a bag by ``gridnav replay`` give the same numbers;
 tests/test_ros_node.py checks this message by message, NED/FRD and mountings included.
 
-The samples are the estimator's own types, ``gridnav.DvlSample`` and ``gridnav.ImuSample`` (the
-C++ core's), which ``gridnav.data.DvlSamples.sample(i)`` / ``ImuSamples.sample(i)`` give for a
-log read offline: one sample type for the reader, the node and the estimator.
+The samples are the estimator's own types, ``gridnav.DvlSample``, ``ImuSample``, ``PositionFix``
+and ``DepthSample`` (the C++ core's), which ``gridnav.data.DvlSamples.sample(i)`` and its siblings
+give for a log read offline: one sample type for the reader, the node and the estimator.
 
 Time stamps follow the reader too: the header stamp (integer ns -> float s with
 ``rosmsg.ns_to_seconds``), or the receive time when asked, or when the header stamp is zero.
 """
 from __future__ import annotations
 
-from typing import Optional
+from typing import NamedTuple, Optional, Tuple
 
-from gridnav import DvlSample, ImuSample
+import numpy as np
+
+from gridnav import DepthSample, DvlSample, ImuSample, PositionFix
 from gridnav.data import DvlSamples, ImuSamples
 from gridnav.io import bag as _bag
 from gridnav.io import rosmsg
@@ -49,4 +52,48 @@ def convert_imu(msg, t: float, frames: FrameConfig) -> Optional[ImuSample]:
     if out is None:
         return None
     return ImuSamples(t=out["t"], yaw=out["yaw"], yaw_rate=out["yaw_rate"], yaw_var=out["yaw_var"],
-                      yaw_rate_var=out["yaw_rate_var"]).sample(0)
+                      yaw_rate_var=out["yaw_rate_var"], roll=out["roll"], pitch=out["pitch"]).sample(0)
+
+
+class FixConversion(NamedTuple):
+    """A converted fix message: ``fix`` (None when skipped), ``datum`` (lat deg, lon deg, alt m)
+    after the message (a NavSatFix sets it when none was given), ``skipped`` ("" when kept,
+    "no_fix": a NavSatFix with status NO_FIX, "nonfinite": no finite position) and
+    ``default_cov`` (the message had no usable covariance: fix_std^2 I was used)."""
+
+    fix: Optional[PositionFix]
+    datum: Optional[Tuple[float, float, float]]
+    skipped: str
+    default_cov: bool
+
+
+def convert_fix(msg, msgtype: str, t: float, source: str, frames: FrameConfig, fix_std: float,
+                datum) -> FixConversion:
+    """A fix message (one of rosmsg.FIX_TYPES) stamped t -> PositionFix in world ENU, as read_bag
+    converts it (source: the fix's name, its topic). datum: the ENU origin of NavSatFix fixes,
+    or None: the first NavSatFix with a fix becomes it (returned; pass it back next time)."""
+    out = _bag.convert_fix_fields([(t, rosmsg.fix_fields(msg, msgtype))], frames, fix_std, datum)
+    if out["no_fix"][0]:
+        return FixConversion(None, out["datum"], "no_fix", False)
+    if not out["keep"][0]:
+        return FixConversion(None, out["datum"], "nonfinite", False)
+    fix = PositionFix(float(out["t"][0]), out["xyz"][0], out["cov"][0], source)
+    return FixConversion(fix, out["datum"], "", bool(out["default_cov"][0]))
+
+
+def convert_depth(msg, msgtype: str, t: float, frames: FrameConfig, water_density: float,
+                  atmospheric_pressure: float) -> Optional[DepthSample]:
+    """A depth message (one of rosmsg.DEPTH_TYPES) stamped t -> DepthSample (m, positive down),
+    or None when its value is not finite, as read_bag converts it. Raises ValueError for a
+    FluidPressure below half the atmospheric pressure (another unit, or gauge pressure: the
+    message of gridnav.io.bag.check_pressure_values)."""
+    fields = rosmsg.depth_fields(msg, msgtype)
+    if fields["pressure"] is not None:
+        try:
+            _bag.check_pressure_values(np.array([fields["pressure"]]), atmospheric_pressure, "fluid_pressure")
+        except _bag.LogReadError as err:
+            raise ValueError(str(err)) from None
+    out = _bag.convert_depth_fields([(t, fields)], frames, water_density, atmospheric_pressure)
+    if not out["keep"][0]:
+        return None
+    return DepthSample(float(out["t"][0]), float(out["depth"][0]), float(out["var"][0]))

@@ -1,11 +1,25 @@
-"""The gridnav ROS 1 node: DVL + IMU in, grid-cell and EKF odometry out.
+"""The gridnav ROS 1 node: DVL + IMU (+ position fixes, depth) in; grid-cell, EKF and fusion odometry out.
 
 One :class:`gridnav.pipeline.StreamingEstimator` does all the estimation, the same class that
 ``gridnav replay`` runs over a bag, and every message is converted by the bag reader's own
 functions (:mod:`gridnav_ros.inputs`).  The estimator buffers IMU and DVL samples and orders
 them by header stamp, so the published estimates do not depend on how the two topics
-interleave on arrival: the node publishes one ``~grid/odom`` (and ``~ekf/odom``) message per
-processed DVL sample, equal to the replay's output for that sample.
+interleave on arrival: the node publishes one ``~grid/odom`` (and ``~ekf/odom``,
+``~fusion/odom``) message per processed DVL sample, equal to the replay's output for that sample.
+
+Position fixes and depth go to the estimator as they arrive, stamped at their measurement time
+(the header stamp).  A fix that arrives after later DVL samples were processed (an acoustic fix
+is 0.3-2 s late) makes the estimator re-run its recent history (docs/model.md, eq. 88); the
+re-run revises outputs the node has already published.  Like robot_localization with
+``smooth_lagged_data``, the node publishes only outputs newer than the last one it published
+(the revised ones are counted, ``outputs_revised``): the fix shows from the next DVL sample on,
+and from then on the outputs equal the replay's, which applies every fix at its measurement time.
+
+An initial pose (``~initial_pose_topic``, geometry_msgs/PoseWithCovarianceStamped in
+``~odom_frame``, as rviz's "2D Pose Estimate" publishes on ``/initialpose``) restarts the
+estimator at that position (x, y, its std from the covariance, z); the heading keeps coming from
+the IMU.  ``~estimator/initial_position`` (+ ``initial_position_std``, ``initial_z``) is the same at
+start-up, which lets a restarted node continue where it was.
 
 Threads: rospy runs each subscription's callback in its own thread; one lock serialises the
 estimator, and outputs are published under it so they leave in stamp order.  Diagnostics and
@@ -19,14 +33,20 @@ Topics (``~`` = the node's namespace, ``/gridnav`` by default):
 
 - in: ``~dvl_topic`` (TwistWithCovarianceStamped, TwistStamped, Odometry or
   waterlinked_a50_ros_driver/DVL; ``~dvl_type`` "auto" subscribes with rospy.AnyMsg and takes
-  the type from the publisher), ``~imu_topic`` (sensor_msgs/Imu).
-- out: ``~grid/odom`` and ``~ekf/odom`` (nav_msgs/Odometry), ``/tf`` (tf2_msgs/TFMessage,
-  when ``~publish_tf``), ``~activity`` (sensor_msgs/Image), ``/diagnostics``
-  (diagnostic_msgs/DiagnosticArray, statuses ``<node name>: DVL input``, ``...: IMU input``,
-  ``...: estimator``, the node name without its leading ``/`` as diagnostic_updater names them).
+  the type from the publisher), ``~imu_topic`` (sensor_msgs/Imu), each of ``~fix_topics``
+  (NavSatFix, PoseWithCovarianceStamped, PoseStamped, PointStamped, Odometry; the type from
+  the publisher), ``~depth_topic`` (FluidPressure, Float64 or a pose's z), ``~initial_pose_topic``.
+- out: ``~grid/odom``, ``~ekf/odom`` and ``~fusion/odom`` (nav_msgs/Odometry; z from depth in
+  each), ``/tf`` (tf2_msgs/TFMessage, when ``~publish_tf``), ``~activity`` (sensor_msgs/Image;
+  several grid modules side by side), ``/diagnostics`` (diagnostic_msgs/DiagnosticArray,
+  statuses ``<node name>: DVL input``, ``...: IMU input``, ``...: estimator`` and, when
+  configured, ``...: fix input`` and ``...: depth input``; the node name without its leading
+  ``/`` as diagnostic_updater names them).
 """
 from __future__ import annotations
 
+import dataclasses
+import math
 import sys
 import threading
 import time
@@ -35,11 +55,13 @@ from typing import Dict, List, Optional
 import diagnostic_updater
 import rospy
 from diagnostic_msgs.msg import DiagnosticStatus
+from geometry_msgs.msg import PoseWithCovarianceStamped
 from nav_msgs.msg import Odometry
 from sensor_msgs.msg import Image, Imu
 
+from gridnav import FixDecision
 from gridnav.io import rosmsg
-from gridnav.pipeline import EstimateOutput, StreamingEstimator
+from gridnav.pipeline import EstimateOutput, EstimatorConfig, StreamingEstimator
 
 from . import inputs, outputs
 from .msg_classes import class_from_connection, dvl_class, tf_message_class
@@ -105,12 +127,23 @@ class GridnavNode:
         self.estimator = StreamingEstimator(settings.estimator)  # ValueError for bad parameters
         self._last_output: Optional[EstimateOutput] = None
         self._dvl_type_seen: Optional[str] = None if settings.dvl_type == DVL_TYPE_AUTO else settings.dvl_type
-        self.counters = {"outputs_published": 0, "zero_stamps": 0, "imu_no_orientation": 0,
-                         "dvl_wrong_type": 0, "bad_messages": 0, "estimator_resets": 0}
+        self.counters = {"outputs_published": 0, "outputs_revised": 0, "zero_stamps": 0,
+                         "imu_no_orientation": 0, "dvl_wrong_type": 0, "input_wrong_type": 0,
+                         "bad_messages": 0, "estimator_resets": 0, "fixes_no_fix_skipped": 0,
+                         "fixes_nonfinite_skipped": 0, "fixes_default_cov": 0, "depth_nonfinite_skipped": 0,
+                         "initial_poses": 0, "initial_poses_rejected": 0}
         self._reported: Dict[str, int] = {}
         self._log_times: Dict[str, float] = {}
         self.dvl_monitor = SensorMonitor("DVL", settings.dvl_topic, settings.sensor_timeout)
         self.imu_monitor = SensorMonitor("IMU", settings.imu_topic, settings.sensor_timeout)
+        # Fixes come when they come (USBL dropouts, GPS only at the surface): counted and shown,
+        # never reported stalled.  Depth is a steady sensor, judged like the DVL.
+        self.fix_monitors = {t: SensorMonitor("fix", t, math.inf) for t in settings.fix_topics}
+        self.depth_monitor = (SensorMonitor("depth", settings.depth_topic, settings.sensor_timeout)
+                              if settings.depth_topic else None)
+        self._datum = settings.datum or None
+        self._last_fix: Dict[str, tuple] = {}  # topic -> (stamp, grid, ekf, fusion decisions)
+        self._last_published_t: Optional[float] = None
         self._started: Optional[float] = None
         # ROS time since which DVL samples have waited for heading with no output (None: none
         # waiting, or outputs still coming).  See _track_waiting.
@@ -121,6 +154,8 @@ class GridnavNode:
         q = settings.publisher_queue_size
         self.grid_pub = rospy.Publisher("~grid/odom", Odometry, queue_size=q)
         self.ekf_pub = rospy.Publisher("~ekf/odom", Odometry, queue_size=q) if settings.estimator.ekf else None
+        self.fusion_pub = (rospy.Publisher("~fusion/odom", Odometry, queue_size=q)
+                           if settings.estimator.fusion else None)
         self.tf_pub = None
         if settings.publish_tf:
             self._tf_class = tf_message_class()
@@ -132,6 +167,10 @@ class GridnavNode:
         self.diagnostics.add("DVL input", lambda stat: self._fill_sensor_status(stat, "DVL"))
         self.diagnostics.add("IMU input", lambda stat: self._fill_sensor_status(stat, "IMU"))
         self.diagnostics.add("estimator", self._fill_estimator_status)
+        if self.fix_monitors:
+            self.diagnostics.add("fix input", self._fill_fix_status)
+        if self.depth_monitor is not None:
+            self.diagnostics.add("depth input", lambda stat: self._fill_sensor_status(stat, "depth"))
 
         # queue_size=None: rospy never drops an incoming message (replay equality needs all).
         if settings.dvl_type == DVL_TYPE_AUTO:
@@ -142,6 +181,13 @@ class GridnavNode:
                                             self._on_dvl, callback_args=settings.dvl_type,
                                             queue_size=None)
         self.imu_sub = rospy.Subscriber(settings.imu_topic, Imu, self._on_imu, queue_size=None)
+        self.fix_subs = [rospy.Subscriber(topic, rospy.AnyMsg, self._on_fix_any, callback_args=topic,
+                                          queue_size=None) for topic in settings.fix_topics]
+        self.depth_sub = (rospy.Subscriber(settings.depth_topic, rospy.AnyMsg, self._on_depth_any,
+                                           queue_size=None) if settings.depth_topic else None)
+        self.initial_pose_sub = (rospy.Subscriber(settings.initial_pose_topic, PoseWithCovarianceStamped,
+                                                  self._on_initial_pose, queue_size=10)
+                                 if settings.initial_pose_topic else None)
 
         self._stop = threading.Event()
         self._worker = threading.Thread(target=self._run_worker, name="gridnav_worker", daemon=True)
@@ -179,6 +225,108 @@ class GridnavNode:
             return
         self._dvl_type_seen = type_name
         self._on_dvl(msg, type_name)
+
+    def _decode_any(self, raw: rospy.AnyMsg, topic: str, role: str, accepted) -> "tuple":
+        """(message, type name) of a message received as rospy.AnyMsg, or (None, type name) when
+        its type is not one of accepted or it cannot be decoded (counted, logged)."""
+        header = getattr(raw, "_connection_header", None) or {}
+        type_name = header.get("type", "")
+        if type_name not in accepted:
+            self._count("input_wrong_type")
+            self._log_throttled(f"{topic}_type", rospy.logerr,
+                                f"{topic} carries {type_name or 'an unknown type'}, not a {role} type "
+                                f"({', '.join(accepted)}); messages ignored")
+            return None, type_name
+        try:
+            msg = class_from_connection(header)()
+            msg.deserialize(raw._buff)
+        except Exception as err:  # genpy raises DeserializationError, struct.error, ValueError
+            self._count("bad_messages")
+            self._log_throttled(f"{topic}_decode", rospy.logerr, f"cannot decode a {type_name} message on {topic}: {err}")
+            return None, type_name
+        return msg, type_name
+
+    def _stamp_of(self, msg, now_ns: int) -> "tuple[float, bool]":
+        """(t, fell back to receive time) of a fix or depth message (Float64 has no header)."""
+        if not rosmsg.has_header(msg):
+            return rosmsg.ns_to_seconds(now_ns), False
+        return inputs.sample_time(msg.header.stamp, now_ns, self.settings.use_receive_time)
+
+    def _on_fix_any(self, raw: rospy.AnyMsg, topic: str) -> None:
+        msg, type_name = self._decode_any(raw, topic, "position fix", rosmsg.FIX_TYPES)
+        if msg is None:
+            return
+        now_s, now_ns = self._now()
+        t, fell_back = self._stamp_of(msg, now_ns)
+        s = self.settings
+        with self._lock:
+            try:
+                conv = inputs.convert_fix(msg, type_name, t, topic, s.frames, s.fix_std, self._datum)
+            except (ValueError, AttributeError) as err:
+                self.counters["bad_messages"] += 1
+                self._log_throttled(f"{topic}_convert", rospy.logerr, f"cannot convert a {type_name} message on {topic}: {err}")
+                return
+            if self._datum is None and conv.datum is not None:
+                self._datum = conv.datum
+                rospy.loginfo("%s: NavSatFix datum (the first fix on %s): lat %.8f deg, lon %.8f deg, alt %.3f m",
+                              self.name, topic, *conv.datum)
+            self.counters["zero_stamps"] += int(fell_back)
+            self.fix_monitors[topic].received(now_s, t)
+            if conv.fix is None:
+                key = "fixes_no_fix_skipped" if conv.skipped == "no_fix" else "fixes_nonfinite_skipped"
+                self.counters[key] += 1
+                return
+            self.counters["fixes_default_cov"] += int(conv.default_cov)
+            self.estimator.add_fix(conv.fix)
+            self._publish(self.estimator.poll(), now_s)
+
+    def _on_depth_any(self, raw: rospy.AnyMsg) -> None:
+        topic = self.settings.depth_topic
+        msg, type_name = self._decode_any(raw, topic, "depth", rosmsg.DEPTH_TYPES)
+        if msg is None:
+            return
+        now_s, now_ns = self._now()
+        t, fell_back = self._stamp_of(msg, now_ns)
+        s = self.settings
+        try:
+            sample = inputs.convert_depth(msg, type_name, t, s.frames, s.water_density, s.atmospheric_pressure)
+        except (ValueError, AttributeError) as err:
+            self._count("bad_messages")
+            self._log_throttled("depth_convert", rospy.logerr, f"cannot convert a {type_name} message on {topic}: {err}")
+            return
+        with self._lock:
+            self._reset_on_new_playback(self.depth_monitor, t, now_s)
+            self.counters["zero_stamps"] += int(fell_back)
+            self.depth_monitor.received(now_s, t)
+            if sample is None:
+                self.counters["depth_nonfinite_skipped"] += 1
+                return
+            self.estimator.add_depth(sample)
+            self._publish(self.estimator.poll(), now_s)
+
+    def _on_initial_pose(self, msg: PoseWithCovarianceStamped) -> None:
+        """Restart the estimator at the pose's position (see the module docstring)."""
+        frame = msg.header.frame_id.lstrip("/")
+        p = msg.pose.pose.position
+        cov = list(msg.pose.covariance)
+        problem = None
+        if frame and frame != self.settings.odom_frame:
+            problem = (f"its frame {msg.header.frame_id!r} is not the odom frame {self.settings.odom_frame!r} "
+                       "(the node has no tf listener)")
+        elif not all(math.isfinite(v) for v in (p.x, p.y, p.z)):
+            problem = f"its position ({p.x}, {p.y}, {p.z}) is not finite"
+        if problem is not None:
+            self._count("initial_poses_rejected")
+            rospy.logerr("%s: initial pose on %s ignored: %s", self.name, self.settings.initial_pose_topic, problem)
+            return
+        var = max(cov[0], cov[7]) if len(cov) == 36 and math.isfinite(cov[0]) and math.isfinite(cov[7]) else 0.0
+        config = dataclasses.replace(self.settings.estimator, initial_position=(float(p.x), float(p.y)),
+                                     initial_position_std=math.sqrt(max(var, 0.0)), initial_z=float(p.z))
+        with self._lock:
+            self.counters["initial_poses"] += 1
+            self._reset_locked(f"initial pose ({p.x:.3f}, {p.y:.3f}, {p.z:.3f}) m, std "
+                               f"{config.initial_position_std:.3f} m on {self.settings.initial_pose_topic}",
+                               self._now()[0], config)
 
     def _on_dvl(self, msg, type_name: str) -> None:
         now_s, now_ns = self._now()
@@ -223,22 +371,54 @@ class GridnavNode:
 
     # ----------------------------------------------------------------------------- outputs
     def _publish(self, new: List[EstimateOutput], now: float) -> None:
-        """Publish outputs (called with the lock held, so messages leave in stamp order)."""
+        """Publish outputs (called with the lock held, so messages leave in stamp order).
+
+        Outputs a re-run revised (stamped at or before the last one published) are counted, not
+        published again: subscribers see each stamp once, in order (see the module docstring)."""
+        self._note_fix_decisions()
+        fresh = []
+        for out in new:
+            if self._last_published_t is not None and out.t <= self._last_published_t:
+                self.counters["outputs_revised"] += 1
+            else:
+                fresh.append(out)
         self._track_waiting(bool(new), now)
         s = self.settings
-        for out in new:
+        for out in fresh:
             grid = outputs.grid_odometry(out, s.odom_frame, s.base_link_frame)
             self.grid_pub.publish(grid)
-            ekf = None
+            ekf = fusion = None
             if self.ekf_pub is not None and out.ekf_state is not None:
                 ekf = outputs.ekf_odometry(out, s.odom_frame, s.base_link_frame)
                 self.ekf_pub.publish(ekf)
+            if self.fusion_pub is not None and out.fusion_xy is not None:
+                fusion = outputs.fusion_odometry(out, s.odom_frame, s.base_link_frame)
+                self.fusion_pub.publish(fusion)
             if self.tf_pub is not None:
-                source = ekf if s.tf_source == "ekf" else grid
+                source = {"grid": grid, "ekf": ekf, "fusion": fusion}[s.tf_source]
                 if source is not None:
                     self.tf_pub.publish(self._tf_class(transforms=[outputs.transform(source)]))
             self._last_output = out
+            self._last_published_t = out.t
             self.counters["outputs_published"] += 1
+
+    def _note_fix_decisions(self) -> None:
+        """Keep each fix topic's latest decisions; log rejections (throttled) and recoveries (lock held)."""
+        records = self.estimator.poll_fixes()
+        if not records["t"].size:
+            return
+        names = (("grid", "grid"), ("ekf", "EKF"), ("fusion", "fusion"))
+        for i, topic in enumerate(records["source"]):
+            decisions = {key: FixDecision(int(records[key][i])) for key, _ in names}
+            self._last_fix[topic] = (float(records["t"][i]), decisions)
+            for key, label in names:
+                if decisions[key] == FixDecision.RECOVERED:
+                    rospy.logwarn("%s: %s re-localized to the fix at %.3f s on %s after a run of rejected fixes",
+                                  self.name, label, records["t"][i], topic)
+                elif decisions[key] == FixDecision.REJECTED:
+                    self._log_throttled(f"reject_{key}", rospy.logwarn,
+                                        f"{self.name}: {label} rejected a fix on {topic} (Mahalanobis "
+                                        f"{records[key + '_mahalanobis'][i]:.1f} > the gate)")
 
     def _track_waiting(self, produced: bool, now: float) -> None:
         """Keep _waiting_since: the ROS time since which DVL samples wait for heading and no
@@ -255,7 +435,9 @@ class GridnavNode:
         if self.image_pub is None or self.image_pub.get_num_connections() == 0:
             return
         with self._lock:
-            activity = self.estimator.activity_grid().copy()
+            modules = self.estimator.module_count
+            activity = ([self.estimator.activity_grid(m).copy() for m in range(modules)] if modules > 1
+                        else self.estimator.activity_grid().copy())
             t = self._last_output.t if self._last_output is not None else 0.0
         self.image_pub.publish(outputs.activity_image(activity, t, self.settings.activity_image_encoding))
 
@@ -278,16 +460,26 @@ class GridnavNode:
         with self._lock:
             self._reset_locked(reason, self._now()[0])
 
-    def _reset_locked(self, reason: str, now: float) -> None:
-        self.estimator = StreamingEstimator(self.settings.estimator)
+    def _reset_locked(self, reason: str, now: float, config: Optional[EstimatorConfig] = None) -> None:
+        """A fresh estimator of config (default: the parameters'); a new playback (config None)
+        also forgets the NavSatFix datum taken from the first fix."""
+        self.estimator = StreamingEstimator(config or self.settings.estimator)
+        if config is None:
+            self._datum = self.settings.datum or None
         self._last_output = None
+        self._last_published_t = None
+        self._last_fix.clear()
         self._reported.clear()
-        self.dvl_monitor.reset()
-        self.imu_monitor.reset()
+        for monitor in self._monitors():
+            monitor.reset()
         self._started = now if now > 0 else None
         self._waiting_since = None
         self.counters["estimator_resets"] += 1
         rospy.logwarn("%s: estimator reset: %s", self.name, reason)
+
+    def _monitors(self) -> List[SensorMonitor]:
+        extra = [self.depth_monitor] if self.depth_monitor is not None else []
+        return [self.dvl_monitor, self.imu_monitor, *self.fix_monitors.values(), *extra]
 
     def update_diagnostics(self) -> None:
         """Publish one round of /diagnostics now (DVL input, IMU input, estimator)."""
@@ -307,9 +499,12 @@ class GridnavNode:
                       if pending and self._waiting_since is not None and now_s > 0 else 0.0)
             snap = {"stats": stats, "counters": dict(self.counters), "pending": pending,
                     "waited": waited, "last": self._last_output, "sensors": {}}
-            for monitor in (self.dvl_monitor, self.imu_monitor):
-                level, text = monitor.assess(now_s, self._started)
-                snap["sensors"][monitor.role] = (monitor, level, text, monitor.count, monitor.last_stamp)
+            for monitor in (self.dvl_monitor, self.imu_monitor, self.depth_monitor):
+                if monitor is not None:
+                    level, text = monitor.assess(now_s, self._started)
+                    snap["sensors"][monitor.role] = (monitor, level, text, monitor.count, monitor.last_stamp)
+            snap["fixes"] = {topic: (m.count, m.last_stamp, self._last_fix.get(topic))
+                             for topic, m in self.fix_monitors.items()}
             snap["estimator"] = self._estimator_status(snap)
         return snap
 
@@ -332,8 +527,46 @@ class GridnavNode:
             stat.add("type", self._dvl_type_seen or "auto (nothing received yet)")
             stat.add("invalid_samples", stats["dvl_invalid"])
             stat.add("wrong_type_messages", counters["dvl_wrong_type"])
-        else:
+        elif role == "IMU":
             stat.add("no_orientation_messages", counters["imu_no_orientation"])
+        else:
+            stat.add("depth_received", stats["depth_received"])
+            stat.add("nonfinite_skipped", counters["depth_nonfinite_skipped"])
+        return stat
+
+    def _fill_fix_status(self, stat):
+        """diagnostic_updater task "fix input": every fix topic's count and latest decisions.
+
+        OK while fixes come or are awaited (fixes are sporadic: nothing is reported stalled);
+        WARN when an estimator rejected fixes since the last report."""
+        snap = self._diag_snapshot
+        if snap is None:
+            snap = self._diag_snapshot = self._diagnostic_snapshot()
+        stats = snap["stats"]
+        keys = [f"{e}_fixes_{d}" for e in ("grid", "ekf", "fusion") for d in ("accepted", "rejected")]
+        rejected = {k: stats[k] - self._reported.get("fix:" + k, 0) for k in keys
+                    if k.endswith("rejected") and stats[k] > self._reported.get("fix:" + k, 0)}
+        self._reported.update({"fix:" + k: stats[k] for k in keys})
+        if rejected:
+            level = WARN
+            text = "since the last report: " + ", ".join(f"{k} +{v}" for k, v in sorted(rejected.items()))
+        else:
+            level = OK
+            text = f"{stats['fixes_received']} fixes received" if stats["fixes_received"] else "waiting for fixes"
+        stat.hardware_id = ", ".join(self.settings.fix_topics)
+        stat.summary(level, text)
+        for topic, (count, last_stamp, last) in snap["fixes"].items():
+            stat.add(f"{topic} messages", count)
+            stat.add(f"{topic} last_stamp_s", last_stamp if last_stamp is not None else "none")
+            if last is not None:
+                stat.add(f"{topic} last_decision", ", ".join(f"{k} {v.name}" for k, v in last[1].items()))
+        for key in ("fixes_received", "fixes_invalid", "fixes_late", "fixes_too_old", "reruns", *keys,
+                    "grid_recoveries", "ekf_recoveries", "fusion_recoveries"):
+            stat.add(key, stats[key])
+        for key in ("fixes_no_fix_skipped", "fixes_nonfinite_skipped", "fixes_default_cov"):
+            stat.add(key, snap["counters"][key])
+        datum = self._datum
+        stat.add("datum", "none yet" if datum is None else f"{datum[0]:.8f}, {datum[1]:.8f}, {datum[2]:.3f}")
         return stat
 
     def _fill_estimator_status(self, stat):
@@ -381,11 +614,20 @@ class GridnavNode:
         values = [(k, v) for k, v in stats.items() if k != "gaps"]
         values += [("gaps_not_bridged", len(stats["gaps"])), ("dvl_pending", pending)]
         values += sorted(counters.items())
+        values.append(("grid_modules", self.estimator.module_count))
         if last is not None:
             values += [("last_output_stamp_s", last.t), ("grid_x_m", float(last.grid_xy[0])),
-                       ("grid_y_m", float(last.grid_xy[1])), ("heading_rad", float(last.heading))]
+                       ("grid_y_m", float(last.grid_xy[1])), ("z_m", float(last.z)),
+                       ("heading_rad", float(last.heading))]
+            if self.estimator.module_count > 1:
+                values.append(("phase_residual", float(last.phase_residual)))
             if last.ekf_state is not None:
                 values += [("ekf_x_m", float(last.ekf_state[0])), ("ekf_y_m", float(last.ekf_state[1]))]
+            if last.fusion_xy is not None:
+                values += [("fusion_x_m", float(last.fusion_xy[0])), ("fusion_y_m", float(last.fusion_xy[1])),
+                           ("heading_offset_deg", math.degrees(last.heading_offset)),
+                           ("heading_offset_std_deg", math.degrees(math.sqrt(max(last.heading_offset_var, 0.0)))),
+                           ("dvl_scale", float(last.dvl_scale))]
         return level, text, values
 
     # ------------------------------------------------------------------------------ worker

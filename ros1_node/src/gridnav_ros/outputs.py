@@ -15,6 +15,11 @@ row-major over (x, y, z, roll, pitch, yaw) and (vx, vy, vz, wx, wy, wz):
   block -> pose (x, y, yaw) entries, P's vx, vy, vyaw block -> twist (vx, vy, wz) entries;
   the pose-twist cross terms of P have no place in Odometry and are dropped.  Other entries
   as above.
+- grid-Kalman fusion (``~fusion/odom``): pose x, y = ``EstimateOutput.fusion_xy`` with
+  ``fusion_cov``; yaw = the IMU heading plus the fusion's heading offset (its estimate of the
+  true heading), variance heading_var + heading_offset_var; twist as the grid estimate's.
+- z, in every odometry: ``EstimateOutput.z`` (m, up; from depth and the vertical velocity) with
+  variance ``z_var`` (:data:`UNKNOWN_VARIANCE` while it is not finite).
 """
 from __future__ import annotations
 
@@ -51,6 +56,13 @@ def _unknown_cov6() -> np.ndarray:
     return np.eye(6) * UNKNOWN_VARIANCE
 
 
+def _set_z(msg: Odometry, pose_cov: np.ndarray, out: EstimateOutput) -> None:
+    """Pose z and its variance from the vertical channel (every estimator shares it)."""
+    if math.isfinite(out.z):
+        msg.pose.pose.position.z = float(out.z)
+        pose_cov[2, 2] = out.z_var if math.isfinite(out.z_var) and out.z_var >= 0 else UNKNOWN_VARIANCE
+
+
 def _set_quaternion(q_msg, yaw: float) -> None:
     q = quat_from_rpy(0.0, 0.0, yaw)
     q_msg.x, q_msg.y, q_msg.z, q_msg.w = (float(v) for v in q)
@@ -58,16 +70,31 @@ def _set_quaternion(q_msg, yaw: float) -> None:
 
 def grid_odometry(out: EstimateOutput, odom_frame: str, base_link_frame: str) -> Odometry:
     """Odometry of the grid-cell estimate after one DVL sample (see the module docstring)."""
+    return _horizontal_odometry(out, out.grid_xy, out.grid_cov, out.heading, out.heading_var,
+                                odom_frame, base_link_frame)
+
+
+def fusion_odometry(out: EstimateOutput, odom_frame: str, base_link_frame: str) -> Odometry:
+    """Odometry of the grid-Kalman fusion after one DVL sample (out.fusion_xy must be set)."""
+    heading = math.remainder(out.heading + out.heading_offset, 2.0 * math.pi)
+    heading_var = out.heading_var + out.heading_offset_var
+    return _horizontal_odometry(out, out.fusion_xy, out.fusion_cov, heading, heading_var,
+                                odom_frame, base_link_frame)
+
+
+def _horizontal_odometry(out: EstimateOutput, xy, cov_xy, heading: float, heading_var: float,
+                         odom_frame: str, base_link_frame: str) -> Odometry:
     msg = Odometry()
     msg.header.stamp = ros_time(out.t)
     msg.header.frame_id = odom_frame
     msg.child_frame_id = base_link_frame
-    x, y = (float(v) for v in out.grid_xy)
+    x, y = (float(v) for v in xy)
     msg.pose.pose.position.x, msg.pose.pose.position.y = x, y
-    _set_quaternion(msg.pose.pose.orientation, out.heading)
+    _set_quaternion(msg.pose.pose.orientation, heading)
     pose_cov = _unknown_cov6()
-    pose_cov[:2, :2] = out.grid_cov
-    pose_cov[5, 5] = out.heading_var if math.isfinite(out.heading_var) else UNKNOWN_VARIANCE
+    pose_cov[:2, :2] = cov_xy
+    pose_cov[5, 5] = heading_var if math.isfinite(heading_var) else UNKNOWN_VARIANCE
+    _set_z(msg, pose_cov, out)
     msg.pose.covariance = pose_cov.ravel().tolist()
     twist_cov = _unknown_cov6()
     v = np.asarray(out.v_body, float)
@@ -98,6 +125,7 @@ def ekf_odometry(out: EstimateOutput, odom_frame: str, base_link_frame: str) -> 
     for a, pa in enumerate(POSE_INDEX):
         for b, pb in enumerate(POSE_INDEX):
             pose_cov[pa, pb] = P[a, b]
+    _set_z(msg, pose_cov, out)
     for a, ta in enumerate(TWIST_INDEX):
         for b, tb in enumerate(TWIST_INDEX):
             twist_cov[ta, tb] = P[3 + a, 3 + b]
@@ -118,13 +146,19 @@ def transform(odom: Odometry) -> TransformStamped:
     return tf
 
 
-def activity_image(activity: np.ndarray, t: float, encoding: str) -> Image:
-    """sensor_msgs/Image of the network activity (ny, nx): image row iy, column ix.
+def activity_image(activity, t: float, encoding: str) -> Image:
+    """sensor_msgs/Image of the network activity: one (ny, nx) sheet (image row iy, column ix),
+    or a list of M module sheets side by side (height ny, width M * nx; module m in columns
+    m * nx to (m + 1) * nx - 1, the finest module first).
 
-    "mono8": activity scaled so its maximum is 255 (all zero if the sheet is silent);
-    "32FC1": the activity itself (non-negative, sums to 1), little-endian float32.
+    "mono8": each sheet scaled so its maximum is 255 (all zero if a sheet is silent);
+    "32FC1": the activity itself (non-negative, each sheet sums to 1), little-endian float32.
     """
-    a = np.asarray(activity, dtype=float)
+    sheets = [np.asarray(activity, dtype=float)] if not isinstance(activity, (list, tuple)) \
+        else [np.asarray(a, dtype=float) for a in activity]
+    if encoding == "mono8":
+        sheets = [_peak_scaled(a) for a in sheets]
+    a = np.concatenate(sheets, axis=1)
     ny, nx = a.shape
     img = Image()
     img.header.stamp = ros_time(t) if t > 0 else rospy.Time(0)
@@ -133,9 +167,7 @@ def activity_image(activity: np.ndarray, t: float, encoding: str) -> Image:
     img.is_bigendian = 0
     img.encoding = encoding
     if encoding == "mono8":
-        peak = float(np.max(a)) if a.size else 0.0
-        scaled = np.zeros_like(a) if not (peak > 0 and math.isfinite(peak)) else a / peak
-        img.data = np.clip(np.rint(scaled * 255.0), 0, 255).astype(np.uint8).tobytes()
+        img.data = np.clip(np.rint(a * 255.0), 0, 255).astype(np.uint8).tobytes()
         img.step = nx
     elif encoding == "32FC1":
         img.data = a.astype("<f4").tobytes()
@@ -143,3 +175,9 @@ def activity_image(activity: np.ndarray, t: float, encoding: str) -> Image:
     else:
         raise ValueError(f"encoding must be 'mono8' or '32FC1', got {encoding!r}")
     return img
+
+
+def _peak_scaled(a: np.ndarray) -> np.ndarray:
+    """a / max(a), or zeros when the sheet is silent (or not finite)."""
+    peak = float(np.max(a)) if a.size else 0.0
+    return np.zeros_like(a) if not (peak > 0 and math.isfinite(peak)) else a / peak

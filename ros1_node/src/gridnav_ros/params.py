@@ -2,8 +2,10 @@
 
 The private parameters of the node (``~name`` on the parameter server) are:
 
-- node level (:data:`NODE_PARAMETERS`): topics, message type, time source, frame ids, TF,
-  image / diagnostics rates, sensor timeout, publisher queue size;
+- node level (:data:`NODE_PARAMETERS`): topics (DVL, IMU, position fixes, depth, initial
+  pose), message type, time source, fix and depth conversion (fix_std, datum, water density,
+  atmospheric pressure), frame ids, TF, image / diagnostics rates, sensor timeout, publisher
+  queue size;
 - ``~frames/...``: :class:`gridnav.io.frames.FrameConfig` fields (world, body, dvl_mounting,
   imu_mounting);
 - ``~estimator/...``: :class:`gridnav.pipeline.EstimatorConfig` fields (network, integrator,
@@ -20,12 +22,23 @@ from dataclasses import dataclass, field, fields
 from typing import Any, Dict, Mapping
 
 from gridnav.io import rosmsg
+from gridnav.io.bag import DEFAULT_FIX_STD, check_datum, check_depth_parameters, check_fix_std
 from gridnav.io.frames import FrameConfig
+from gridnav.io.pressure import ATMOSPHERIC_PA, WATER_DENSITY_KG_M3
 from gridnav.pipeline import EstimatorConfig
 
 DVL_TYPE_AUTO = "auto"
 DVL_TYPES = (DVL_TYPE_AUTO,) + tuple(rosmsg.DVL_TYPES)
-TF_SOURCES = ("grid", "ekf")
+TF_SOURCES = ("grid", "ekf", "fusion")
+
+
+class StrList(tuple):
+    """Parameter kind: a list of strings (stored as a tuple)."""
+
+
+class NumberList(tuple):
+    """Parameter kind: a list of finite numbers (stored as a tuple of floats)."""
+
 IMAGE_ENCODINGS = ("mono8", "32FC1")
 SECTIONS = ("frames", "estimator")
 
@@ -34,6 +47,13 @@ NODE_PARAMETERS: Dict[str, tuple] = {
     "dvl_topic": ("/dvl/twist", str),
     "dvl_type": (DVL_TYPE_AUTO, str),
     "imu_topic": ("/imu/data", str),
+    "fix_topics": ((), StrList),
+    "fix_std": (DEFAULT_FIX_STD, float),
+    "datum": ((), NumberList),
+    "depth_topic": ("", str),
+    "water_density": (WATER_DENSITY_KG_M3, float),
+    "atmospheric_pressure": (ATMOSPHERIC_PA, float),
+    "initial_pose_topic": ("/initialpose", str),
     "use_receive_time": (False, bool),
     "odom_frame": ("odom", str),
     "base_link_frame": ("base_link", str),
@@ -73,6 +93,12 @@ def _check_type(name: str, value: Any, kind: type) -> Any:
         if not isinstance(value, str):
             raise ValueError(f"parameter ~{name} must be a string, got {value!r}")
         return value
+    if kind is StrList:
+        if not isinstance(value, (list, tuple)) or not all(isinstance(v, str) for v in value):
+            raise ValueError(f"parameter ~{name} must be a list of strings, got {value!r}")
+        return tuple(value)
+    if kind is NumberList:
+        return tuple(_number_list(name, value))
     raise TypeError(kind)
 
 
@@ -157,7 +183,14 @@ def _topic(name: str, value: str) -> str:
 class NodeSettings:
     """Every setting of a gridnav node.
 
-    dvl_topic / imu_topic: input topics. dvl_type: one of :data:`DVL_TYPES` ("auto" takes the
+    dvl_topic / imu_topic: input topics. fix_topics: position-fix topics (any of
+    ``gridnav.io.rosmsg.FIX_TYPES``, the type taken from the publisher; each fix's source is its
+    topic), fix_std (m): the std of a fix without a usable covariance, datum: () or (lat deg,
+    lon deg[, alt m]), the ENU origin of NavSatFix fixes (() = the first NavSatFix received).
+    depth_topic ("" = none; any of ``rosmsg.DEPTH_TYPES``) with water_density (kg/m^3) and
+    atmospheric_pressure (Pa) for FluidPressure. initial_pose_topic ("" = none):
+    geometry_msgs/PoseWithCovarianceStamped in odom_frame (rviz's 2D Pose Estimate) that
+    restarts the estimator at that position. dvl_type: one of :data:`DVL_TYPES` ("auto" takes the
     type from the publisher's connection header). use_receive_time: stamp samples with the ROS
     time of reception instead of the header stamp (a zero header stamp always falls back to
     it). odom_frame / base_link_frame: frame ids of the outputs. publish_tf: broadcast
@@ -171,6 +204,13 @@ class NodeSettings:
     dvl_topic: str = "/dvl/twist"
     dvl_type: str = DVL_TYPE_AUTO
     imu_topic: str = "/imu/data"
+    fix_topics: tuple = ()
+    fix_std: float = DEFAULT_FIX_STD
+    datum: tuple = ()
+    depth_topic: str = ""
+    water_density: float = WATER_DENSITY_KG_M3
+    atmospheric_pressure: float = ATMOSPHERIC_PA
+    initial_pose_topic: str = "/initialpose"
     use_receive_time: bool = False
     odom_frame: str = "odom"
     base_link_frame: str = "base_link"
@@ -189,6 +229,36 @@ class NodeSettings:
             object.__setattr__(self, name, _check_type(name, getattr(self, name), kind))
         _topic("dvl_topic", self.dvl_topic)
         _topic("imu_topic", self.imu_topic)
+        for i, topic in enumerate(self.fix_topics):
+            _topic(f"fix_topics[{i}]", topic)
+        if self.depth_topic:
+            _topic("depth_topic", self.depth_topic)
+        if self.initial_pose_topic:
+            _topic("initial_pose_topic", self.initial_pose_topic)
+        inputs = [("dvl_topic", self.dvl_topic), ("imu_topic", self.imu_topic)]
+        inputs += [(f"fix_topics[{i}]", t) for i, t in enumerate(self.fix_topics)]
+        inputs += [("depth_topic", self.depth_topic), ("initial_pose_topic", self.initial_pose_topic)]
+        seen: Dict[str, str] = {}
+        for name, topic in inputs:
+            if topic and topic in seen:
+                raise ValueError(f"parameters ~{seen[topic]} and ~{name} name the same topic {topic!r}; "
+                                 "each input needs its own")
+            seen.setdefault(topic, name)
+        try:
+            check_fix_std(self.fix_std)
+        except ValueError:
+            raise ValueError(f"parameter ~fix_std must be a finite number of metres > 0, got {self.fix_std!r}") from None
+        if self.datum:
+            try:
+                object.__setattr__(self, "datum", check_datum(self.datum))
+            except ValueError as err:
+                raise ValueError(f"parameter ~datum: {err} (or [] for the first NavSatFix received)") from None
+        try:
+            check_depth_parameters(self.water_density, self.atmospheric_pressure)
+        except ValueError as err:
+            text = str(err).replace("--water-density", "~water_density").replace(
+                "--atmospheric-pressure", "~atmospheric_pressure")
+            raise ValueError(f"parameter {text}") from None
         if self.dvl_type not in DVL_TYPES:
             raise ValueError(f"parameter ~dvl_type must be one of {', '.join(DVL_TYPES)}; got "
                              f"{self.dvl_type!r}")
@@ -203,6 +273,9 @@ class NodeSettings:
         if self.publish_tf and self.tf_source == "ekf" and not self.estimator.ekf:
             raise ValueError("parameter ~tf_source is 'ekf' but ~estimator/ekf is false; "
                              "enable the EKF or use tf_source 'grid'")
+        if self.publish_tf and self.tf_source == "fusion" and not self.estimator.fusion:
+            raise ValueError("parameter ~tf_source is 'fusion' but ~estimator/fusion is false; "
+                             "enable the fusion or use tf_source 'grid'")
         if self.activity_image_encoding not in IMAGE_ENCODINGS:
             raise ValueError(f"parameter ~activity_image_encoding must be one of "
                              f"{IMAGE_ENCODINGS}, got {self.activity_image_encoding!r}")
@@ -285,7 +358,7 @@ class NodeSettings:
             if isinstance(value, (list, tuple)):
                 return [plain(v) for v in value]
             return value
-        out = {name: getattr(self, name) for name in NODE_PARAMETERS}
+        out = {name: plain(getattr(self, name)) for name in NODE_PARAMETERS}
         out["frames"] = {"world": self.frames.world, "body": self.frames.body,
                          "dvl_mounting": list(self.frames.dvl_mounting.rotation),
                          "imu_mounting": list(self.frames.imu_mounting.rotation)}
@@ -293,6 +366,8 @@ class NodeSettings:
         return out
 
     def __repr__(self) -> str:
-        return (f"NodeSettings(dvl={self.dvl_topic} [{self.dvl_type}], imu={self.imu_topic}, "
-                f"frames=({self.frames.describe()}), ekf={self.estimator.ekf}, "
+        extra = "".join([f", fixes={list(self.fix_topics)}" if self.fix_topics else "",
+                         f", depth={self.depth_topic}" if self.depth_topic else ""])
+        return (f"NodeSettings(dvl={self.dvl_topic} [{self.dvl_type}], imu={self.imu_topic}{extra}, "
+                f"frames=({self.frames.describe()}), ekf={self.estimator.ekf}, fusion={self.estimator.fusion}, "
                 f"tf={'off' if not self.publish_tf else self.tf_source})")

@@ -65,6 +65,10 @@ class GridCellEstimate {
                             FixGate& gate, double heading_bias_std, double dvl_scale_std,
                             double open_gap_variance = 0.0);
 
+  /// A correction dx (m, ENU): every module's bump and the position read out move by dx (with
+  /// several modules, the phases are decoded again near the moved position). See docs/model.md, eq. 72.
+  void move(const Eigen::Vector2d& dx);
+
   Eigen::Matrix2d covariance(double heading_bias_std, double dvl_scale_std) const {
     return cov_.covariance(heading_bias_std, dvl_scale_std);
   }
@@ -106,7 +110,6 @@ class GridCellEstimate {
   }
 
  private:
-  void move(const Eigen::Vector2d& dx);  // a correction: every module and the decoded position
   void read_out(const Eigen::Vector2d& hint);
 
   ModuleSet modules_;
