@@ -65,7 +65,7 @@ class EstimatorConfig:
     axis), gap_speed_std (m/s), max_imu_gap_s (s, no heading is
     interpolated across a longer IMU gap), max_latency_s (s of DVL stamps a sample may wait
     for heading; >= max_imu_gap_s).  initial_position (m, ENU).
-    Grid modules (docs/model.md section 22): modules (1: the paper's single module, whose
+    Grid modules (docs/model.md section 20): modules (1: the paper's single module, whose
     position is integrated; an integer M > 1: M modules of spacings (1/alpha) module_ratio^m and
     orientations beta + m module_orientation_step, m = 0 ... M-1; or a list of spacings in
     metres), each an nx x ny sheet; with several, the grid position is decoded from their phases

@@ -1,5 +1,5 @@
 // Every parameter of a streaming-estimator run, with units.  Python: gridnav.pipeline.EstimatorConfig
-// (same names, flattened) builds one of these.  Each parameter's equation: docs/model.md, section 21 (symbols).
+// (same names, flattened) builds one of these.  Each parameter's equation: docs/model.md, section 22 (symbols).
 #pragma once
 
 #include <vector>
