@@ -207,6 +207,20 @@ class EstimatorConfig:
                               settle_steps=self.settle_steps, max_shift=self.max_shift,
                               settle_tolerance=self.settle_tolerance, max_settle_steps=self.max_settle_steps)
 
+    def make_modules(self) -> "_core.GridModules":
+        """A :class:`gridnav.GridModules` of this configuration's grid modules (module_specs; the single
+        module when modules == 1), anchored at initial_position: the estimator's modules as they
+        are before the first sample (same spacings, orientations, sheets, seeds seed + m, settling,
+        noise).  GridModules has no metric, method or max_settle_steps: those are the defaults."""
+        specs = self.module_specs() or [(self.alpha, self.beta, self.nx, self.ny)]
+        return _core.GridModules(spacings=[1.0 / s[0] for s in specs], beta=self.beta,
+                                 orientation_step=self.module_orientation_step, nx=self.nx, ny=self.ny, I=self.I,
+                                 T=self.T, sigma=self.sigma, tau=self.tau, noise_std=self.noise_std, seed=self.seed,
+                                 settle_steps=self.settle_steps, settle_tolerance=self.settle_tolerance,
+                                 max_shift=self.max_shift, phase_tolerance=self.phase_tolerance,
+                                 decode_range_m=self.decode_range_m,
+                                 position=np.asarray(self.initial_position, dtype=float))
+
     def make_ekf(self) -> Ekf:
         return Ekf(process_noise_covariance=self.process_noise_covariance,
                    initial_estimate_covariance=self.initial_estimate_covariance)

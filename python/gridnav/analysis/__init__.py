@@ -11,16 +11,17 @@ over time ((n,) or (n, K)), however many modules or networks produced it::
 
 Modules: :mod:`.ratemap` (rate maps, autocorrelograms), :mod:`.gridness` (score, spacing,
 orientation; the procedure is documented there), :mod:`.recording` (random walk, recording a
-PathIntegrator, replaying a RunResult), :mod:`.figures` (PNG figures), :mod:`.cellmaps` (maps,
+PathIntegrator or every module of a GridModules, replaying a RunResult), :mod:`.figures` (PNG figures), :mod:`.cellmaps` (maps,
 scores, figures and JSON of recorded cells, for ``gridnav ratemap``), :mod:`.demo` (the demo's
 rate-map figures).
 """
 from .gridness import ROTATIONS_DEG, GridScore, grid_orientation, grid_score, grid_spacing, gridness
 from .ratemap import Autocorrelogram, RateMap, autocorrelogram, rate_map
-from .recording import ActivityRecord, parse_cells, random_walk, record_integrator, replay_run, spread_cells
+from .recording import (ActivityRecord, parse_cells, parse_modules, random_walk, record_integrator, record_modules,
+                        replay_run, spread_cells)
 
 __all__ = [
     "ActivityRecord", "Autocorrelogram", "GridScore", "RateMap", "ROTATIONS_DEG", "autocorrelogram",
-    "grid_orientation", "grid_score", "grid_spacing", "gridness", "parse_cells",
-    "random_walk", "rate_map", "record_integrator", "replay_run", "spread_cells",
+    "grid_orientation", "grid_score", "grid_spacing", "gridness", "parse_cells", "parse_modules",
+    "random_walk", "rate_map", "record_integrator", "record_modules", "replay_run", "spread_cells",
 ]

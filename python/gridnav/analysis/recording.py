@@ -5,22 +5,27 @@
 * :func:`replay_run`: the same for a :class:`gridnav.pipeline.RunResult`: a fresh integrator of
   the run's configuration receives the intervals the estimator reports it integrated, which
   reproduces the estimator's network exactly (or the run's recorded cells are used);
+* :func:`record_modules`: the same for every module (or chosen ones) of a :class:`gridnav.GridModules`,
+  one :class:`ActivityRecord` per module;
 * :func:`random_walk`: a smooth random walk in a box, to map cells densely and cheaply;
 * :func:`spread_cells`: cell indices spread evenly over the sheet.
 
-Frames and units: world ENU, metres, seconds; cell indices are flat, iy * nx + ix.
+Frames and units: world ENU, metres, seconds; cell indices are flat within a module's sheet,
+iy * nx + ix; with several modules the estimator numbers them across modules, module m's cell j
+being m nx ny + j (``ActivityRecord.flat_cells``).
 """
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Optional, Sequence, Tuple, Union
+from typing import List, Optional, Sequence, Tuple, Union
 
 import numpy as np
 
-from .._core import PathIntegrator
+from .._core import GridModules, PathIntegrator
 
-__all__ = ["ActivityRecord", "record_integrator", "replay_run", "random_walk", "spread_cells", "parse_cells"]
+__all__ = ["ActivityRecord", "record_integrator", "record_modules", "replay_run", "random_walk", "spread_cells",
+           "parse_cells", "parse_modules"]
 
 
 @dataclass
@@ -34,6 +39,9 @@ class ActivityRecord:
     For :meth:`field_centres`: cell_xy (K, 2) the cells' sheet positions, origin (2,) m and
     phase0 (2,) sheet units the integrator's position and bump phase before the first sample,
     alpha (sheet units per m), beta (rad) and gamma (m per sheet unit) of the integrator.
+    module: the index of the grid module the cells belong to (0 for a single network);
+    flat_offset: the estimator's number of the module's first cell (m nx ny), so that
+    flat_cells = flat_offset + cells.
     """
 
     t: np.ndarray
@@ -47,6 +55,28 @@ class ActivityRecord:
     alpha: float
     beta: float
     gamma: float
+    module: int = 0
+    flat_offset: int = 0
+
+    @property
+    def flat_cells(self) -> np.ndarray:
+        """(K,) the cells' numbers across modules, m nx ny + j (EstimatorConfig.record_cells)."""
+        return np.asarray(self.cells, dtype=np.int64) + int(self.flat_offset)
+
+    @property
+    def field_spacing_m(self) -> float:
+        """Expected spacing of the cells' fields in the frame of ``position``, metres (gamma)."""
+        return float(self.gamma)
+
+    @property
+    def input_spacing_m(self) -> float:
+        """Expected spacing of the cells' fields in the frame of the input velocities, metres (1/alpha)."""
+        return 1.0 / float(self.alpha)
+
+    @property
+    def field_orientation_rad(self) -> float:
+        """Expected orientation of the fields, -beta modulo 60 deg, in [0, pi/3) rad CCW from east."""
+        return float((-self.beta) % (math.pi / 3))
 
     def field_centres(self, k: int, extent: Sequence[float]) -> np.ndarray:
         """Where the k-th cell's firing fields should be, metres (world ENU), inside extent.
@@ -121,7 +151,77 @@ def record_integrator(integrator: PathIntegrator, velocities, dt, cells, t0: flo
                           alpha=float(integrator.alpha), beta=float(integrator.beta), gamma=float(integrator.gamma))
 
 
-def replay_run(run, cells, config=None) -> ActivityRecord:
+def _module_indices(modules, n_modules: int, name: str = "modules") -> List[int]:
+    """None -> all modules; an int or a sequence of ints, each in [0, n_modules), no repeats."""
+    if modules is None:
+        return list(range(n_modules))
+    values = [modules] if isinstance(modules, (int, np.integer)) else list(modules)
+    if not values:
+        raise ValueError(f"{name} must name at least one module in [0, {n_modules})")
+    for m in values:
+        if isinstance(m, bool) or not isinstance(m, (int, np.integer)) or not 0 <= m < n_modules:
+            raise ValueError(f"{name}: module must be an integer in [0, {n_modules}) "
+                             f"(the configuration has {n_modules} module(s)), got {m!r}")
+    if len(set(values)) != len(values):
+        raise ValueError(f"{name}: each module at most once, got {values}")
+    return [int(m) for m in values]
+
+
+def _module_record(gm: GridModules, m: int, cells: np.ndarray, t, position, activity, dt, origin,
+                   phase0) -> ActivityRecord:
+    integrator = gm.module(m)
+    net = integrator.network
+    return ActivityRecord(t=t, position=position, activity=activity, dt=dt, cells=cells,
+                          cell_xy=net.cell_positions[cells], origin=np.asarray(origin, dtype=float),
+                          phase0=np.asarray(phase0, dtype=float), alpha=float(integrator.alpha),
+                          beta=float(integrator.beta), gamma=float(integrator.gamma), module=int(m),
+                          flat_offset=int(m) * int(net.size))
+
+
+def record_modules(modules: GridModules, velocities, dt, cells, *, which=None, t0: float = 0.0
+                   ) -> List[ActivityRecord]:
+    """Update every module of `modules` with each world velocity and record chosen cells of some.
+
+    velocities: (n, 2) m/s, world ENU; dt: (n,) or scalar, s >= 0; cells: indices within a module's
+    sheet, flat iy * nx + ix in [0, nx ny), the same cells of every module recorded; which: the
+    modules recorded (an int or a sequence of indices in [0, modules.size); default all); t0: s.
+    All modules are advanced together (GridModules.update), as the estimator steps them.
+    Returns one :class:`ActivityRecord` per recorded module, in the order of `which`: its
+    ``position`` (n, 2) m is that module's own integrated position (its PathIntegrator's, spacing
+    gamma = 1/alpha_m), ``activity`` (n, K), ``module`` its index and ``flat_offset`` m nx ny.
+    The modules (and their networks) are advanced.
+    """
+    v = np.asarray(velocities, dtype=float)
+    if v.ndim != 2 or v.shape[1] != 2:
+        raise ValueError(f"velocities must have shape (n, 2) (m/s), got {v.shape}")
+    n = len(v)
+    d = np.broadcast_to(np.asarray(dt, dtype=float), (n,)) if np.ndim(dt) == 0 else np.asarray(dt, dtype=float)
+    if d.shape != (n,):
+        raise ValueError(f"dt must be a scalar or have shape ({n},) (s), got {np.shape(dt)}")
+    if not (np.all(np.isfinite(d)) and np.all(d >= 0)):
+        raise ValueError("dt must be finite and >= 0 (s)")
+    if not np.all(np.isfinite(v)):
+        raise ValueError("velocities must be finite")
+    chosen = _module_indices(which, int(modules.size), "which")
+    integrators = [modules.module(m) for m in chosen]
+    networks = [i.network for i in integrators]
+    idx = [_cells(cells, net.size) for net in networks]
+    origins = [np.array(i.position, dtype=float) for i in integrators]
+    phases0 = [np.array(i.phase, dtype=float) for i in integrators]
+    positions = [np.empty((n, 2)) for _ in chosen]
+    activity = [np.empty((n, len(c))) for c in idx]
+    update = modules.update
+    for k in range(n):
+        update(v[k, 0], v[k, 1], d[k])
+        for j, (integrator, net) in enumerate(zip(integrators, networks)):
+            positions[j][k] = integrator.position
+            activity[j][k] = net.activity[idx[j]]
+    t = float(t0) + np.cumsum(d)
+    return [_module_record(modules, m, idx[j], t, positions[j], activity[j], np.array(d), origins[j], phases0[j])
+            for j, m in enumerate(chosen)]
+
+
+def replay_run(run, cells, config=None, *, module: int = 0) -> ActivityRecord:
     """Activity of `cells` at every output of a finished run, from a fresh network.
 
     run: a :class:`gridnav.pipeline.RunResult`; config: its EstimatorConfig (default run.config).
@@ -135,9 +235,18 @@ def replay_run(run, cells, config=None) -> ActivityRecord:
     ``EstimatorConfig(record_cells=...)`` instead (``run.cell_activity``), which this function
     then uses directly for the cells it holds.
 
+    Several grid modules (``config.modules``): `cells` are indices within the sheet of module
+    `module` (in [0, M)); the run must have recorded them, ``record_cells`` holding their flat
+    numbers module * nx * ny + cell, because the estimator moves its modules to their decoded
+    consensus (module_feedback) and by fixes, which no replay of velocities reproduces. The
+    record's position is then the estimator's output (run.grid_xy, the decoded position), its
+    geometry (phase0, alpha_m, beta_m, gamma_m = 1/alpha_m) that of the module
+    (``config.make_modules()``), ``module`` and ``flat_offset`` set.
+
     Returns an :class:`ActivityRecord` (t = run.t; dt the integrated interval, 0 elsewhere).
     Raises ValueError if the run has no configuration or no interval record, or was
-    recalibrated by fixes without recording the cells asked for.
+    recalibrated by fixes without recording the cells asked for, or (several modules) did not
+    record them, or `module` is outside [0, M).
     """
     config = config if config is not None else run.config
     if config is None:
@@ -146,6 +255,10 @@ def replay_run(run, cells, config=None) -> ActivityRecord:
     n = len(t)
     if n == 0:
         raise ValueError("run has no outputs")
+    specs = config.module_specs()
+    if len(specs) > 1:
+        return _replay_module(run, cells, config, module, len(specs))
+    _module_indices(module, 1, "module")
     recorded = [int(c) for c in getattr(config, "record_cells", ())]
     wanted = _cells(cells, int(config.nx) * int(config.ny))
     stats = run.stats or {}
@@ -172,6 +285,27 @@ def replay_run(run, cells, config=None) -> ActivityRecord:
     record = record_integrator(integrator, run.interval_velocity, run.interval_dt, cells)
     record.t = t
     return record
+
+
+def _replay_module(run, cells, config, module, n_modules: int) -> ActivityRecord:
+    """replay_run for a configuration of several grid modules: the run's recorded cells."""
+    m = _module_indices(module, n_modules, "module")[0]
+    size = int(config.nx) * int(config.ny)
+    wanted = _cells(cells, size)
+    flat = wanted + m * size
+    recorded = [int(c) for c in getattr(config, "record_cells", ())]
+    if run.cell_activity is None or not set(flat.tolist()) <= set(recorded):
+        raise ValueError(f"with {n_modules} grid modules the estimator re-anchors its modules to their decoded "
+                         "position, which a replay of velocities cannot reproduce: run it with "
+                         f"EstimatorConfig(record_cells=[...]) holding module {m}'s cells as m * nx * ny + j = "
+                         f"{flat.tolist()}")
+    columns = [recorded.index(int(c)) for c in flat]
+    gm = config.make_modules()
+    return _module_record(gm, m, wanted, np.asarray(run.t, dtype=float), np.asarray(run.grid_xy, dtype=float),
+                          np.asarray(run.cell_activity, dtype=float)[:, columns],
+                          np.asarray(run.interval_dt if run.interval_dt is not None else np.r_[0.0, np.diff(run.t)],
+                                     dtype=float), np.asarray(config.initial_position, dtype=float),
+                          np.array(gm.module(m).phase, dtype=float))
 
 
 def random_walk(duration_s: float, dt: float = 0.1, *, box: Sequence[float] = (0.0, 6.0, 0.0, 6.0),
@@ -274,3 +408,27 @@ def parse_cells(text: str, size: int) -> np.ndarray:
     if not out:
         raise ValueError(f"cells: no cell index in {text!r}")
     return np.array(out, dtype=np.int64)
+
+
+def parse_modules(text: str, n_modules: int, option: str = "--module") -> List[int]:
+    """'0,2' -> [0, 2]; each an integer in [0, n_modules), no repeats. ValueError names `option`,
+    the bad entry and the accepted range."""
+    out = []
+    for part in str(text).split(","):
+        part = part.strip()
+        if not part:
+            continue
+        try:
+            value = int(part)
+        except ValueError:
+            raise ValueError(f"{option}: {part!r} is not an integer module index; accepted: 0 .. {n_modules - 1} "
+                             f"(the configuration has {n_modules} module(s))") from None
+        if not 0 <= value < n_modules:
+            raise ValueError(f"{option}: module {value} is outside [0, {n_modules - 1}] "
+                             f"(the configuration has {n_modules} module(s); set more with --param modules=M)")
+        if value in out:
+            raise ValueError(f"{option}: module {value} is named twice")
+        out.append(value)
+    if not out:
+        raise ValueError(f"{option}: no module index in {text!r}; accepted: 0 .. {n_modules - 1}")
+    return out
