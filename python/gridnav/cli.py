@@ -354,17 +354,33 @@ def _ratemap_source_is_log(args) -> bool:
     return bool(args.log) or (p.exists() and (p.is_dir() or p.suffix in (".bag", ".csv", ".db3", ".mcap")))
 
 
+def _trim_to_reference(record, t_lo: float, t_hi: float) -> None:
+    """Keep only the samples of `record` (an ActivityRecord) within [t_lo, t_hi] s."""
+    keep = (record.t >= t_lo) & (record.t <= t_hi)
+    record.t, record.position, record.activity, record.dt = (record.t[keep], record.position[keep],
+                                                              record.activity[keep], record.dt[keep])
+
+
 def cmd_ratemap(args) -> int:
-    """Rate maps, autocorrelograms and grid scores of chosen cells along a simulated or logged run."""
+    """Rate maps, autocorrelograms and grid scores of chosen cells along a simulated or logged run.
+
+    With several grid modules (--param modules=M), --module chooses the modules (default all) and
+    --cells / --n-cells the cells within each chosen module's sheet; the estimator records them
+    (EstimatorConfig.record_cells, module m's cell j as m nx ny + j)."""
+    import dataclasses
     import math
     import numpy as np
-    from .analysis import parse_cells, replay_run, spread_cells
-    from .analysis.cellmaps import analyse_cells, write_cell_maps
+    from .analysis import parse_cells, parse_modules, replay_run, spread_cells
+    from .analysis.cellmaps import analyse_cells, write_cell_maps, write_module_cell_maps
     from .experiment import evaluate
     from .progress import ProgressBar
     config = _estimator_config(args)
     if args.cells is not None and args.n_cells is not None:
         raise ValueError("give either --cells or --n-cells, not both")
+    specs = config.module_specs()
+    n_modules = max(1, len(specs))
+    several = len(specs) > 1
+    modules = parse_modules(args.module, n_modules) if args.module is not None else list(range(n_modules))
     size = config.nx * config.ny
     if args.cells is not None:
         cells = parse_cells(args.cells, size)
@@ -373,6 +389,10 @@ def cmd_ratemap(args) -> int:
         if not 1 <= n <= size:
             raise ValueError(f"--n-cells must be in [1, {size}] (the sheet has {config.nx} x {config.ny} cells), got {n}")
         cells = spread_cells(config.nx, config.ny, n)
+    if several:  # the estimator records the cells: its modules are re-anchored, no replay reproduces them
+        flat = [m * size + int(c) for m in modules for c in cells]
+        recorded = [int(c) for c in config.record_cells]
+        config = dataclasses.replace(config, record_cells=recorded + [c for c in flat if c not in recorded])
     if _ratemap_source_is_log(args):
         if args.set or args.seed is not None or args.duration is not None:
             raise ValueError("--set, --seed and --duration apply to simulated scenarios, not to logs")
@@ -392,42 +412,64 @@ def cmd_ratemap(args) -> int:
         source = {"kind": "scenario", "scenario": args.source, "name": scenario.name,
                   "seed": scenario.seed if args.seed is None else args.seed, "overrides": overrides}
     run = evaluate(log, config, progress=ProgressBar(f"estimate {log.name}", not args.quiet), n_snapshots=0)
-    record = replay_run(run.result, cells)
-    if args.positions == "grid":
-        xy = record.position
-    elif args.positions == "dead-reckoning":
-        xy = np.asarray(run.result.dr_xy, dtype=float)
-    else:
+    records = [replay_run(run.result, cells, module=m) for m in modules] if several else [replay_run(run.result, cells)]
+    if args.positions == "truth":
         if log.truth is None or len(log.truth) < 2:
             raise ValueError(f"--positions truth needs a reference; {log.name!r} has none (use grid or dead-reckoning)")
-        t = record.t
-        if t[0] < log.truth.t[0] or t[-1] > log.truth.t[-1]:
-            keep = (t >= log.truth.t[0]) & (t <= log.truth.t[-1])
-            record.t, record.position, record.activity, record.dt = (record.t[keep], record.position[keep],
-                                                                      record.activity[keep], record.dt[keep])
-            t = record.t
-        xy = np.column_stack([np.interp(t, log.truth.t, log.truth.xy[:, 0]),
-                              np.interp(t, log.truth.t, log.truth.xy[:, 1])])
-    result = analyse_cells(xy, record, bin_size=args.bin_size, smoothing=args.smoothing,
-                           min_occupancy=args.min_occupancy)
+        for record in records:
+            if record.t[0] < log.truth.t[0] or record.t[-1] > log.truth.t[-1]:
+                _trim_to_reference(record, log.truth.t[0], log.truth.t[-1])
+    results = []
+    for record in records:
+        if args.positions == "grid":
+            xy = record.position
+        elif args.positions == "dead-reckoning":
+            xy = np.asarray(run.result.dr_xy, dtype=float)
+        else:
+            xy = np.column_stack([np.interp(record.t, log.truth.t, log.truth.xy[:, 0]),
+                                  np.interp(record.t, log.truth.t, log.truth.xy[:, 1])])
+        results.append(analyse_cells(xy, record, bin_size=args.bin_size, smoothing=args.smoothing,
+                                     min_occupancy=args.min_occupancy))
+    record, result = records[0], results[0]
     cfg = run.result.config
+    own_positions = args.positions == "grid"
     info = {"source": source, "positions": args.positions,
             "duration_s": float(record.t[-1] - record.t[0]) if len(record.t) else 0.0,
             "estimator": cfg.to_dict(),
-            "network_fields": {"spacing_m_in_input_frame": 1.0 / cfg.alpha,
-                               "spacing_m_in_grid_estimate_frame": record.gamma,
-                               "orientation_rad": (-cfg.beta) % (math.pi / 3),
-                               "note": "fields form a hexagonal lattice oriented at -beta (mod 60 deg)"},
             "parameters": {"cells_chosen": "--cells" if args.cells is not None else "spread_cells"}}
+    if several:
+        info["modules"] = [{"module": r.module, "spacing_m": r.input_spacing_m, "beta_rad": r.beta,
+                            "orientation_rad": r.field_orientation_rad,
+                            "orientation_deg": math.degrees(r.field_orientation_rad), "first_flat_cell": r.flat_offset}
+                           for r in records]
+        info["parameters"]["modules_chosen"] = "--module" if args.module is not None else "all"
+        info["network_fields"] = {"note": "module m's fields form a hexagonal lattice of spacing 1/alpha_m = "
+                                          "module_ratio^m / alpha metres (or the m-th spacing of modules=[...]) "
+                                          "oriented at -beta_m (mod 60 deg), beta_m = beta + m "
+                                          "module_orientation_step"}
+    else:
+        info["network_fields"] = {"spacing_m_in_input_frame": 1.0 / cfg.alpha,
+                                  "spacing_m_in_grid_estimate_frame": record.gamma,
+                                  "orientation_rad": (-cfg.beta) % (math.pi / 3),
+                                  "note": "fields form a hexagonal lattice oriented at -beta (mod 60 deg)"}
     out = Path(args.output)
     title = f"{log.name}: {args.positions} positions, bins {result.maps.bin_size:g} m, smoothing {result.maps.smoothing:g} m"
-    doc, files = write_cell_maps(out, result, record, nx=cfg.nx, title=title, info=info,
-                                 predicted=args.positions == "grid" and not args.no_predicted)
-    print(f"{'cell':>6} {'ix':>4} {'iy':>4} {'gridness':>9} {'spacing [m]':>12} {'orientation [deg]':>18} {'peaks':>6}")
+    predicted = own_positions and not args.no_predicted
+    if several:
+        doc, files = write_module_cell_maps(out, list(zip(results, records)), nx=cfg.nx, title=title, info=info,
+                                            predicted=predicted, own_positions=own_positions)
+    else:
+        doc, files = write_cell_maps(out, result, record, nx=cfg.nx, title=title, info=info, predicted=predicted,
+                                     own_positions=own_positions)
+
+    def f(v, width, digits):
+        return f"{'n/a':>{width}}" if v is None else f"{v:{width}.{digits}f}"
+    module_head = f"{'module':>6} {'expected [m]':>12} " if several else ""
+    print(f"{module_head}{'cell':>6} {'ix':>4} {'iy':>4} {'gridness':>9} {'spacing [m]':>12} "
+          f"{'orientation [deg]':>18} {'peaks':>6}")
     for entry in doc["cells"]:
-        def f(v, width, digits):
-            return f"{'n/a':>{width}}" if v is None else f"{v:{width}.{digits}f}"
-        print(f"{entry['cell']:>6} {entry['ix']:>4} {entry['iy']:>4} {f(entry['gridness'], 9, 3)} "
+        module_cols = f"{entry['module']:>6} {entry['expected_spacing_m']:>12.3f} " if several else ""
+        print(f"{module_cols}{entry['cell']:>6} {entry['ix']:>4} {entry['iy']:>4} {f(entry['gridness'], 9, 3)} "
               f"{f(entry['spacing_m'], 12, 3)} {f(entry['orientation_deg'], 18, 1)} {entry['n_peaks']:>6}")
     print(f"\ncoverage {doc['coverage']:.2f} of the bins in the extent; wrote {len(files)} files under {out}")
     return 0
@@ -559,15 +601,24 @@ def build_parser() -> argparse.ArgumentParser:
                        description="Rate maps (occupancy-normalized, Gaussian-smoothed), spatial autocorrelograms and "
                                    "grid scores (gridness, spacing, orientation; gridnav.analysis) of chosen cells "
                                    "along a simulated scenario or a replayed log. Writes cell_<j>.png per cell, "
-                                   "ratemaps.png (up to 6 cells) and scores.json.")
+                                   "ratemaps.png (up to 6 cells) and scores.json; with several grid modules "
+                                   "(--param modules=M) module<m>_cell_<j>.png, ratemaps.png (up to 6 cells in all) "
+                                   "or ratemaps_module<m>.png per module, and scores.json with each cell's module "
+                                   "and its expected spacing and orientation.")
     p.add_argument("source", help="scenario (built-in name or TOML file; simulated) or log (.bag, .csv, a run folder)")
     p.add_argument("-o", "--output", required=True, help="output folder")
     p.add_argument("--log", action="store_true", help="read SOURCE as a log even if it is a .toml run file")
     p.add_argument("--seed", type=int, default=None, help="scenario seed")
     p.add_argument("--duration", type=float, default=None, help="scenario duration, s")
     p.add_argument("--set", action="append", metavar="KEY=VALUE", help="scenario override, e.g. path.lanes=30")
-    p.add_argument("--cells", default=None, metavar="J1,J2,..", help="flat cell indices iy*nx+ix, e.g. 0,17,230")
-    p.add_argument("--n-cells", type=int, default=None, help="this many cells spread over the sheet (default 4)")
+    p.add_argument("--cells", default=None, metavar="J1,J2,..",
+                   help="flat cell indices iy*nx+ix within a module's sheet, e.g. 0,17,230 (with several modules: "
+                        "these cells of every module chosen by --module)")
+    p.add_argument("--n-cells", type=int, default=None,
+                   help="this many cells spread over the sheet (default 4; with several modules, from each)")
+    p.add_argument("--module", default=None, metavar="M1,M2,..",
+                   help="with several grid modules (--param modules=M): the modules whose cells --cells / "
+                        "--n-cells name, indices in [0, M) (default: every module); files module<m>_cell_<j>.png")
     p.add_argument("--bin-size", type=float, default=0.05, help="square bin side, m (default 0.05)")
     p.add_argument("--smoothing", type=float, default=0.05, help="Gaussian smoothing std, m (default 0.05; 0: none)")
     p.add_argument("--min-occupancy", type=float, default=0.0,

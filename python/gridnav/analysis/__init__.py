@@ -11,9 +11,9 @@ over time ((n,) or (n, K)), however many modules or networks produced it::
 
 Modules: :mod:`.ratemap` (rate maps, autocorrelograms), :mod:`.gridness` (score, spacing,
 orientation; the procedure is documented there), :mod:`.recording` (random walk, recording a
-PathIntegrator or every module of a GridModules, replaying a RunResult), :mod:`.figures` (PNG figures), :mod:`.cellmaps` (maps,
-scores, figures and JSON of recorded cells, for ``gridnav ratemap``), :mod:`.demo` (the demo's
-rate-map figures).
+PathIntegrator or every module of a GridModules, replaying a RunResult), :mod:`.figures` (PNG
+figures), :mod:`.cellmaps` (maps, scores, figures and JSON of recorded cells of one or several
+modules, for ``gridnav ratemap``), :mod:`.demo` (the demo's rate-map figures).
 """
 from .gridness import ROTATIONS_DEG, GridScore, grid_orientation, grid_score, grid_spacing, gridness
 from .ratemap import Autocorrelogram, RateMap, autocorrelogram, rate_map

@@ -160,7 +160,7 @@ def plot_cells(path, maps: RateMap, labels: Sequence[str], autocorrelograms: Opt
     ac_h = max((b[1] for b in ac_boxes), default=p)
     left, cbar_gap, cbar_w, cbar_labels, gap = 0.6, 0.08, 0.12, 0.55, 0.6
     cbar_space = cbar_gap + cbar_w + cbar_labels
-    head, foot = 0.5, 0.45
+    head, foot = 0.5 + 0.15 * max((lab.count("\n") for lab in labels), default=0), 0.45  # room for the titles
     title_h = (0.25 + 0.2 * (title.count("\n") + 1)) if title else 0.1
     if side_by_side:
         heights = [max(map_h, ac_h)]
