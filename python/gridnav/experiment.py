@@ -365,6 +365,8 @@ def demo(out_dir, seed: int = 1, show_progress: bool = True, scenarios: Sequence
         files = [f for r in runs for f in r.artefacts]
         from .analysis.demo import write_demo_rate_maps  # rate maps: the circle run and a short dense survey
         files += write_demo_rate_maps(stage, runs, seed=seed, show_progress=show_progress)
+        from .analysis.demo import write_demo_module_rate_maps  # rate maps of cells of three grid modules
+        files += write_demo_module_rate_maps(stage, seed=seed)
         files.append(gm.write_metrics_json(doc, stage / "metrics.json"))
         notes = [n for r in runs for n in r.notes]
         notes.append("Grid cells and dead reckoning integrate the same DVL velocities rotated by the same "
