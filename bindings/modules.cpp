@@ -175,7 +175,8 @@ void bind_modules(py::module_& m) {
           },
           py::arg("spacings"), py::arg("beta") = 0.0, py::arg("orientation_step") = 7.0 * 3.14159265358979323846 / 180.0,
           py::arg("tolerance") = 0.05,
-          "The side (m) of the square expected to hold one accidental match, for incommensurate lattices.")
+          "The expected unambiguous range (m) for incommensurate lattices, comparable with unambiguous_range:\n"
+          "half the side of the square expected to hold one accidental match.")
       .def_static(
           "default_spacings",
           [](int M, double finest) {

@@ -1379,7 +1379,8 @@ class GridModules:
     @staticmethod
     def theoretical_range(spacings: collections.abc.Sequence[typing.SupportsFloat | typing.SupportsIndex], beta: typing.SupportsFloat | typing.SupportsIndex = 0.0, orientation_step: typing.SupportsFloat | typing.SupportsIndex = 0.12217304763960307, tolerance: typing.SupportsFloat | typing.SupportsIndex = 0.05) -> float:
         """
-        The side (m) of the square expected to hold one accidental match, for incommensurate lattices.
+        The expected unambiguous range (m) for incommensurate lattices, comparable with unambiguous_range:
+        half the side of the square expected to hold one accidental match.
         """
     @staticmethod
     def unambiguous_range(spacings: collections.abc.Sequence[typing.SupportsFloat | typing.SupportsIndex], beta: typing.SupportsFloat | typing.SupportsIndex = 0.0, orientation_step: typing.SupportsFloat | typing.SupportsIndex = 0.12217304763960307, tolerance: typing.SupportsFloat | typing.SupportsIndex = 0.05, search_limit: typing.SupportsFloat | typing.SupportsIndex = 5000.0) -> float:

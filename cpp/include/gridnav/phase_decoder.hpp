@@ -61,8 +61,9 @@ class PhaseDecoder {
   /// repeats within `tolerance`, searched up to search_limit (returns +inf if none is found).  A
   /// square area of this side can be decoded unambiguously.
   static double unambiguous_range(const std::vector<ModuleGeometry>& modules, double tolerance, double search_limit);
-  /// The expected figure (m) for modules with independent, incommensurate lattices: the side of
-  /// the square that holds one accidental match on average,
+  /// The expected figure (m) for modules with independent, incommensurate lattices, comparable
+  /// with unambiguous_range: half the side of the square that holds one accidental match on
+  /// average (about the Chebyshev distance of the nearest one),
   /// 1/2 sqrt(pi (tol lambda_min)^2 / prod_m (2 pi tol^2 / sqrt 3)).
   static double theoretical_range(const std::vector<ModuleGeometry>& modules, double tolerance);
 
