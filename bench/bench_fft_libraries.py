@@ -127,7 +127,8 @@ def check_numpy_step(u: np.ndarray) -> float:
     a_flat = dense.activity.copy()
     W = dense.weights(u)  # row 0: w_0j = I G(c_0 - c_j + u) - T, j = offset f from cell 0
     kernel_flat = (W[0] + dense.T) / dense.I
-    xmajor = lambda v: v.reshape(NY, NX).T.copy()  # flat iy * nx + ix -> (ix, iy)
+    def xmajor(v):  # flat iy * nx + ix -> (ix, iy)
+        return v.reshape(NY, NX).T.copy()
     stepper = NumpyTwistedStep(NX, NY, dense.I, dense.T)
     ours = stepper.step(xmajor(a_flat), xmajor(kernel_flat))
     dense.step(u)
@@ -149,7 +150,8 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--quick", action="store_true", help="fewer calls and repeats (a few seconds)")
     parser.add_argument("--repeats", type=int, default=None, help="timing repeats (min and median are reported)")
-    parser.add_argument("--batch", type=int, default=32, help="arrays per batched library call (default 32: in and out stay in L2)")
+    parser.add_argument("--batch", type=int, default=32,
+                        help="arrays per batched library call (default 32: in and out stay in L2)")
     parser.add_argument("--pieces", default=None, help="path of gridnav_bench_pieces, for the C++ transform rows")
     args = parser.parse_args()
     repeats = args.repeats or (5 if args.quick else 15)
@@ -180,7 +182,8 @@ def main() -> None:
     per_call_net = GridCellNetwork(nx=NX, ny=NY, method="fft")
     per_call_net.step_many(shifts(300))
     u0 = shifts(1, 2)[0]
-    rows.append(("gridnav step, one step() call from Python", time_calls(lambda: per_call_net.step(u0), calls, repeats)))
+    rows.append(("gridnav step, one step() call from Python",
+                 time_calls(lambda: per_call_net.step(u0), calls, repeats)))
 
     libraries = [("numpy.fft.fft2", np.fft.fft2)]
     if scipy_fft is not None:

@@ -55,7 +55,8 @@ def evaluate(log, config):
         out[name] = {"rmse": float(np.sqrt(e2.mean())), "first": float(np.sqrt(e2[first].mean())),
                      "last": float(np.sqrt(e2[last].mean())), "final": float(np.sqrt(e2[-1]))}
     f = r.fixes
-    truth_f = np.c_[np.interp(f["t"], log.truth.t, log.truth.xy[:, 0]), np.interp(f["t"], log.truth.t, log.truth.xy[:, 1])]
+    truth_f = np.c_[np.interp(f["t"], log.truth.t, log.truth.xy[:, 0]),
+                    np.interp(f["t"], log.truth.t, log.truth.xy[:, 1])]
     err = np.linalg.norm(np.c_[f["x"], f["y"]] - truth_f, axis=1)
     jump = np.zeros(len(f["t"]), bool)
     jump[np.asarray(log.report.get("fix_outliers", []), dtype=int)] = True
@@ -116,7 +117,8 @@ def main() -> int:
     mean = {s: {e: {k: float(np.nanmean([run[e][k] for run in runs])) for k in runs[0][e]}
                 for e in list(ESTIMATORS) + ["fixes"]} for s, runs in results.items()}
     print(f"# Absolute fixes: seeds {seeds}, means (bench/bench_fixes.py)\n")
-    print("| scenario | estimator | RMSE [m] | first 10 min | last 10 min | final [m] | jumps rejected | good fixes rejected |")
+    print("| scenario | estimator | RMSE [m] | first 10 min | last 10 min | final [m] | jumps rejected "
+          "| good fixes rejected |")
     print("|---|---|---:|---:|---:|---:|---:|---:|")
     for s, m in mean.items():
         for e in ESTIMATORS:

@@ -140,7 +140,8 @@ def error_correction(steps: int, seeds: int):
             if period:
                 log = with_fixes(log, period, 0.1, seed)
             r = run_log(log, EstimatorConfig(nx=20, ny=20, noise_std=0.5, seed=10 * seed, **kw), n_snapshots=0)
-            ref = np.c_[np.interp(r.t, log.truth.t, log.truth.xy[:, 0]), np.interp(r.t, log.truth.t, log.truth.xy[:, 1])]
+            ref = np.c_[np.interp(r.t, log.truth.t, log.truth.xy[:, 0]),
+                        np.interp(r.t, log.truth.t, log.truth.xy[:, 1])]
             e = np.linalg.norm(r.grid_xy - ref, axis=1)
             errors[name].append(e[checkpoints])
             st = stats[name]
@@ -178,7 +179,8 @@ def survey(figure):
         out[M] = (r, time.perf_counter() - start)
     ref = np.c_[np.interp(out[1][0].t, log.truth.t, log.truth.xy[:, 0]),
                 np.interp(out[1][0].t, log.truth.t, log.truth.xy[:, 1])]
-    print("| grid estimate | RMSE vs truth [m] | final [m] | max distance to the other [m] | largest phase residual | replay [s] |")
+    print("| grid estimate | RMSE vs truth [m] | final [m] | max distance to the other [m] "
+          "| largest phase residual | replay [s] |")
     print("|---|---:|---:|---:|---:|---:|")
     gap = np.max(np.linalg.norm(out[1][0].grid_xy - out[5][0].grid_xy, axis=1))
     for M, label in ((1, "1 module, integrated"), (5, "5 modules, phase-decoded")):

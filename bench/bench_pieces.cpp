@@ -53,39 +53,54 @@ int main(int argc, char** argv) {
   const double t_step = best_us([&] { net.step(shifts[next++ & 4095]); }, reps, kTrials);
   rows.push_back({"whole step", t_step});
   int stride = 0;
-  rows.push_back({"kernel from the tables", best_us([&] { net.evaluate_kernel(shifts[next++ & 4095], &stride); }, reps, kTrials)});
-  rows.push_back({"forward transform (x pass, twiddle-transpose, y pass)",
-                  best_us([&] { fft.forward_padded(a_re.data(), a_im.data(), b_re.data(), b_im.data()); }, reps, kTrials)});
+  rows.push_back(
+      {"kernel from the tables", best_us([&] { net.evaluate_kernel(shifts[next++ & 4095], &stride); }, reps, kTrials)});
+  rows.push_back(
+      {"forward transform (x pass, twiddle-transpose, y pass)",
+       best_us([&] { fft.forward_padded(a_re.data(), a_im.data(), b_re.data(), b_im.data()); }, reps, kTrials)});
   rows.push_back({"  one x pass over the batch of rows",
-                  best_us([&] {
-                    fft_x.transform_padded(a_re.data(), a_im.data(), b_re.data(), b_im.data(), c_re.data(),
-                                           c_im.data(), fft.y_stride() / detail::kLanes, -1);
-                  }, reps, kTrials)});
+                  best_us(
+                      [&] {
+                        fft_x.transform_padded(a_re.data(), a_im.data(), b_re.data(), b_im.data(), c_re.data(),
+                                               c_im.data(), fft.y_stride() / detail::kLanes, -1);
+                      },
+                      reps, kTrials)});
   rows.push_back({"  twiddle-transpose",
-                  best_us([&] {
-                    k.transpose_twiddle({a_re.data(), a_im.data(), nx, fft.y_stride(), fft.y_stride()},
-                                        {tw_re.data(), tw_im.data()},
-                                        {b_re.data(), b_im.data(), fft.y_stride(), fft.x_stride(), fft.x_stride()});
-                  }, reps, kTrials)});
+                  best_us(
+                      [&] {
+                        k.transpose_twiddle({a_re.data(), a_im.data(), nx, fft.y_stride(), fft.y_stride()},
+                                            {tw_re.data(), tw_im.data()},
+                                            {b_re.data(), b_im.data(), fft.y_stride(), fft.x_stride(), fft.x_stride()});
+                      },
+                      reps, kTrials)});
   rows.push_back({"spectrum product (half spectrum)",
-                  best_us([&] {
-                    k.hermitian_product({a_re.data(), a_im.data(), ny, nx, fft.x_stride()}, 0.25,
-                                        {b_re.data(), b_im.data(), ny, fft.half_stride(), fft.half_stride()});
-                  }, reps, kTrials)});
-  rows.push_back({"Hermitian inverse transform",
-                  best_us([&] { fft.inverse_real_padded(a_re.data(), a_im.data(), b_re.data(), b_im.data()); }, reps, kTrials)});
+                  best_us(
+                      [&] {
+                        k.hermitian_product({a_re.data(), a_im.data(), ny, nx, fft.x_stride()}, 0.25,
+                                            {b_re.data(), b_im.data(), ny, fft.half_stride(), fft.half_stride()});
+                      },
+                      reps, kTrials)});
+  rows.push_back(
+      {"Hermitian inverse transform",
+       best_us([&] { fft.inverse_real_padded(a_re.data(), a_im.data(), b_re.data(), b_im.data()); }, reps, kTrials)});
   rows.push_back({"rectification and sum",
-                  best_us([&] {
-                    k.relu_unpack({a_re.data(), a_im.data(), nx, fft.pair_stride(), fft.pair_stride()}, 0.3, 0.05,
-                                  {mask.data(), mask.data()}, {b_re.data(), nx, 2 * fft.pair_stride(), fft.y_stride()});
-                  }, reps, kTrials)});
-  rows.push_back({"public activity() after a step (on demand)",
-                  best_us([&] {
-                    net.step(shifts[next++ & 4095]);
-                    net.activity();
-                  }, reps, kTrials) - t_step});
+                  best_us(
+                      [&] {
+                        k.relu_unpack({a_re.data(), a_im.data(), nx, fft.pair_stride(), fft.pair_stride()}, 0.3, 0.05,
+                                      {mask.data(), mask.data()},
+                                      {b_re.data(), nx, 2 * fft.pair_stride(), fft.y_stride()});
+                      },
+                      reps, kTrials)});
+  rows.push_back({"public activity() after a step (on demand)", best_us(
+                                                                    [&] {
+                                                                      net.step(shifts[next++ & 4095]);
+                                                                      net.activity();
+                                                                    },
+                                                                    reps, kTrials) -
+                                                                    t_step});
 
-  std::printf("gridnav step pieces, %d x %d, kernels: %s, us (best of 9 x %d)\n\n", nx, ny, simd_backend().c_str(), reps);
+  std::printf("gridnav step pieces, %d x %d, kernels: %s, us (best of 9 x %d)\n\n", nx, ny, simd_backend().c_str(),
+              reps);
   std::printf("| piece | us | share of the step |\n|---|---:|---:|\n");
   for (const Row& r : rows) std::printf("| %s | %.2f | %.2f |\n", r.piece, r.us, r.us / t_step);
   return 0;

@@ -28,7 +28,10 @@ int main(int argc, char** argv) {
   fftw_iodim dim_x{nx, ny, ny}, how_x{ny, 1, 1}, dim_y{ny, 1, 1}, how_y{nx, ny, ny};
   fftw_plan px = fftw_plan_guru_split_dft(1, &dim_x, 1, &how_x, re, im, re, im, FFTW_MEASURE);
   fftw_plan py = fftw_plan_guru_split_dft(1, &dim_y, 1, &how_y, re, im, re, im, FFTW_MEASURE);
-  for (int i = 0; i < n; ++i) { z[i][0] = re[i] = std::sin(i); z[i][1] = im[i] = std::cos(0.3 * i); }
+  for (int i = 0; i < n; ++i) {
+    z[i][0] = re[i] = std::sin(i);
+    z[i][1] = im[i] = std::cos(0.3 * i);
+  }
 
   // Ours on its padded layouts (what a network step runs; the unpadded wrappers add copies).
   gridnav::TwistedTorusFft ours(nx, ny);
@@ -40,17 +43,25 @@ int main(int argc, char** argv) {
       oim[ix * ours.y_stride() + iy] = std::cos(0.3 * (ix * ny + iy));
     }
 
-  const double t_fftw = best_us([&] { fftw_execute(plan2d); z[0][0] *= 0.5; }, reps, 7);
-  const double t_split = best_us([&] {
-    fftw_execute_split_dft(px, re, im, re, im);
-    fftw_execute_split_dft(py, re, im, re, im);
-    re[0] *= 0.5;
-  }, reps, 7);
+  const double t_fftw = best_us(
+      [&] {
+        fftw_execute(plan2d);
+        z[0][0] *= 0.5;
+      },
+      reps, 7);
+  const double t_split = best_us(
+      [&] {
+        fftw_execute_split_dft(px, re, im, re, im);
+        fftw_execute_split_dft(py, re, im, re, im);
+        re[0] *= 0.5;
+      },
+      reps, 7);
   const double t_fwd = best_us([&] { ours.forward_padded(ore.data(), oim.data(), zre.data(), zim.data()); }, reps, 7);
-  const double t_inv = best_us([&] { ours.inverse_real_padded(zre.data(), zim.data(), qre.data(), qim.data()); }, reps, 7);
+  const double t_inv =
+      best_us([&] { ours.inverse_real_padded(zre.data(), zim.data(), qre.data(), qim.data()); }, reps, 7);
 
-  std::printf("%d x %d, us per transform (best of 7 x %d), ratio to FFTW 2-D interleaved; gridnav kernels: %s\n",
-              nx, ny, reps, gridnav::simd_backend().c_str());
+  std::printf("%d x %d, us per transform (best of 7 x %d), ratio to FFTW 2-D interleaved; gridnav kernels: %s\n", nx,
+              ny, reps, gridnav::simd_backend().c_str());
   std::printf("| transform | us | ratio |\n|---|---:|---:|\n");
   std::printf("| FFTW 2-D complex, interleaved (plain torus) | %.2f | 1.00 |\n", t_fftw);
   std::printf("| FFTW 1-D x then y, split re/im (plain torus) | %.2f | %.2f |\n", t_split, t_split / t_fftw);

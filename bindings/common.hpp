@@ -7,10 +7,10 @@
 #include <string>
 #include <vector>
 
-#include <Eigen/Core>
 #include <pybind11/numpy.h>
 #include <pybind11/pybind11.h>
 #include <pybind11/typing.h>
+#include <Eigen/Core>
 
 namespace gridnav_py {
 

@@ -39,8 +39,8 @@ using gridnav::Matrix6d;
 using gridnav::Vector6d;
 using gridnav::detail::fmt;
 using gridnav_py::ArrayLike;
-using gridnav_py::FloatArray;
 using gridnav_py::float_array;
+using gridnav_py::FloatArray;
 using gridnav_py::kAnySize;
 using gridnav_py::NDArray;
 using gridnav_py::to_numpy;
@@ -118,11 +118,10 @@ py::object run_batch(Ekf& self, py::handle times, py::handle kinds, py::handle v
 
 py::typing::Dict<py::str, py::int_> counts(const Ekf& e, bool accepted) {
   py::typing::Dict<py::str, py::int_> d;
-  const std::pair<const char*, EkfMeasurementKind> kinds[] = {
-      {"dvl", EkfMeasurementKind::kBodyVelocity},
-      {"yaw", EkfMeasurementKind::kYaw},
-      {"yaw_rate", EkfMeasurementKind::kYawRate},
-      {"position", EkfMeasurementKind::kPosition}};
+  const std::pair<const char*, EkfMeasurementKind> kinds[] = {{"dvl", EkfMeasurementKind::kBodyVelocity},
+                                                              {"yaw", EkfMeasurementKind::kYaw},
+                                                              {"yaw_rate", EkfMeasurementKind::kYawRate},
+                                                              {"position", EkfMeasurementKind::kPosition}};
   for (const auto& [name, kind] : kinds) {
     d[name] = accepted ? e.accepted_count(kind) : e.rejected_count(kind);
   }
@@ -131,8 +130,8 @@ py::typing::Dict<py::str, py::int_> counts(const Ekf& e, bool accepted) {
 
 std::string repr(const Ekf& e) {
   std::size_t accepted = 0, rejected = 0;
-  for (auto k : {EkfMeasurementKind::kBodyVelocity, EkfMeasurementKind::kYaw,
-                 EkfMeasurementKind::kYawRate, EkfMeasurementKind::kPosition}) {
+  for (auto k : {EkfMeasurementKind::kBodyVelocity, EkfMeasurementKind::kYaw, EkfMeasurementKind::kYawRate,
+                 EkfMeasurementKind::kPosition}) {
     accepted += e.accepted_count(k);
     rejected += e.rejected_count(k);
   }
@@ -140,17 +139,15 @@ std::string repr(const Ekf& e) {
   std::ostringstream s;
   if (!e.initialized()) {
     s << "Ekf(uninitialized, rejection thresholds dvl=" << fmt(p.dvl_rejection_threshold)
-      << " yaw=" << fmt(p.yaw_rejection_threshold)
-      << " yaw_rate=" << fmt(p.yaw_rate_rejection_threshold) << ")";
+      << " yaw=" << fmt(p.yaw_rejection_threshold) << " yaw_rate=" << fmt(p.yaw_rate_rejection_threshold) << ")";
     return s.str();
   }
   const Vector6d& x = e.state();
   // Root of the position covariance trace: one number for the horizontal uncertainty.
   const double sigma_xy = std::sqrt(std::max(0.0, e.covariance()(0, 0) + e.covariance()(1, 1)));
-  s << "Ekf(t=" << fmt(e.time(), 12) << " s, x=" << fmt(x(0)) << " m, y=" << fmt(x(1))
-    << " m, yaw=" << fmt(x(2)) << " rad, vx=" << fmt(x(3)) << " m/s, vy=" << fmt(x(4))
-    << " m/s, vyaw=" << fmt(x(5)) << " rad/s, sigma_xy=" << fmt(sigma_xy)
-    << " m, updates accepted=" << accepted << " rejected=" << rejected << ")";
+  s << "Ekf(t=" << fmt(e.time(), 12) << " s, x=" << fmt(x(0)) << " m, y=" << fmt(x(1)) << " m, yaw=" << fmt(x(2))
+    << " rad, vx=" << fmt(x(3)) << " m/s, vy=" << fmt(x(4)) << " m/s, vyaw=" << fmt(x(5))
+    << " rad/s, sigma_xy=" << fmt(sigma_xy) << " m, updates accepted=" << accepted << " rejected=" << rejected << ")";
   return s.str();
 }
 
@@ -261,7 +258,8 @@ void bind_ekf(py::module_& m) {
                p.process_noise_covariance = as_covariance6(process_noise_covariance, "process_noise_covariance");
              }
              if (!initial_estimate_covariance.is_none()) {
-               p.initial_estimate_covariance = as_covariance6(initial_estimate_covariance, "initial_estimate_covariance");
+               p.initial_estimate_covariance =
+                   as_covariance6(initial_estimate_covariance, "initial_estimate_covariance");
              }
              if (!initial_state.is_none()) p.initial_state = vector6(initial_state, "initial_state");
              p.dvl_rejection_threshold = dvl_rejection_threshold;
@@ -288,8 +286,7 @@ void bind_ekf(py::module_& m) {
           py::arg("t"), py::arg("state") = py::none(),
           "Initialise at time t (s) with state, shape (6,), [x, y, yaw, vx, vy, vyaw] (default: the\n"
           "constructor's initial_state, else zeros); P = initial_estimate_covariance.  Counters are kept.")
-      .def("clear", &Ekf::clear,
-           "Back to uninitialised (state = initial_state or zeros, P = P0); counters zeroed.")
+      .def("clear", &Ekf::clear, "Back to uninitialised (state = initial_state or zeros, P = P0); counters zeroed.")
       .def("predict", &Ekf::predict, py::arg("t"),
            "Propagate to time t (s) >= time. RuntimeError if the filter is not initialised.")
       .def(
@@ -358,8 +355,7 @@ void bind_ekf(py::module_& m) {
       .def_property_readonly("initialized", &Ekf::initialized,
                              "Whether reset() or a first measurement has set the filter time.")
       .def_property_readonly(
-          "position", [](const Ekf& e) { return to_numpy(e.state().head<2>()); },
-          "[x, y], shape (2,), m, world ENU.")
+          "position", [](const Ekf& e) { return to_numpy(e.state().head<2>()); }, "[x, y], shape (2,), m, world ENU.")
       .def_property_readonly(
           "yaw", [](const Ekf& e) { return e.state()(gridnav::kEkfYaw); },
           "Heading in rad, counter-clockwise from world x (east), in (-pi, pi].")
@@ -373,8 +369,7 @@ void bind_ekf(py::module_& m) {
           "process_noise_covariance", [](const Ekf& e) { return to_numpy(e.params().process_noise_covariance); },
           "Q, shape (6, 6), state order, per second (a copy).")
       .def_property_readonly(
-          "initial_estimate_covariance",
-          [](const Ekf& e) { return to_numpy(e.params().initial_estimate_covariance); },
+          "initial_estimate_covariance", [](const Ekf& e) { return to_numpy(e.params().initial_estimate_covariance); },
           "P0, shape (6, 6), state order (a copy).")
       .def_property_readonly(
           "initial_state",
@@ -395,8 +390,9 @@ void bind_ekf(py::module_& m) {
       .def_property_readonly(
           "position_rejection_threshold", [](const Ekf& e) { return e.params().position_rejection_threshold; },
           "Mahalanobis gate of update_position, standard deviations (inf: no gate).")
-      .def("__copy__", [](const Ekf& e) { return Ekf(e); },
-           "An independent filter with the same parameters, state, covariance, time and counters.")
+      .def(
+          "__copy__", [](const Ekf& e) { return Ekf(e); },
+          "An independent filter with the same parameters, state, covariance, time and counters.")
       .def(
           "__deepcopy__", [](const Ekf& e, py::typing::Dict<py::object, py::object>) { return Ekf(e); },
           py::arg("memo"), "The same as __copy__ (the filter holds no Python objects).")

@@ -28,13 +28,13 @@ using RowMatrixX36d = Eigen::Matrix<double, Eigen::Dynamic, 36, Eigen::RowMajor>
 using RowMatrix3d = Eigen::Matrix<double, 3, 3, Eigen::RowMajor>;
 using RowMatrix6d = Eigen::Matrix<double, 6, 6, Eigen::RowMajor>;
 
+using gridnav_py::ArrayLike;
 using gridnav_py::as_covariance6;
 using gridnav_py::as_matrix;
 using gridnav_py::as_vector;
 using gridnav_py::float_array;
 using gridnav_py::FloatArray;
 using gridnav_py::kAnySize;
-using gridnav_py::ArrayLike;
 
 DvlSample make_dvl(double t, py::handle v_body, bool valid, py::handle cov) {
   DvlSample s;
@@ -380,9 +380,11 @@ An absolute position fix, stamped at the time it was measured: t (s); position (
 (a topic or file name, for reports).)doc")
       .def(py::init(&make_fix), py::arg("t"), py::arg("position"), py::arg("cov"), py::arg("source") = "")
       .def_readwrite("t", &PositionFix::t, "Measurement time, s.")
-      .def_property_readonly("position", [](const PositionFix& f) { return Eigen::Vector3d(f.position); },
-                             "(3,) m, world ENU; z NaN if none.")
-      .def_property_readonly("cov", [](const PositionFix& f) { return RowMatrix3d(f.cov); }, "(3, 3) m^2.")
+      .def_property_readonly(
+          "position", [](const PositionFix& f) { return Eigen::Vector3d(f.position); },
+          "(3,) m, world ENU; z NaN if none.")
+      .def_property_readonly(
+          "cov", [](const PositionFix& f) { return RowMatrix3d(f.cov); }, "(3, 3) m^2.")
       .def_readwrite("source", &PositionFix::source)
       .def("__repr__", [](const PositionFix& f) {
         return "PositionFix(t=" + num(f.t) + ", x=" + num(f.position.x()) + ", y=" + num(f.position.y()) +
@@ -392,56 +394,74 @@ An absolute position fix, stamped at the time it was measured: t (s); position (
   py::class_<DepthSample>(m, "DepthSample", R"doc(
 A depth measurement, positive down (z = -depth, world ENU): t (s); depth (m); var (m^2, NaN if
 unknown: the estimator's default).)doc")
-      .def(py::init([](double t, double depth, double var) { return DepthSample{t, depth, var}; }), py::arg("t"),
-           py::arg("depth"), py::arg("var") = kNaN)
+      .def(py::init([](double t, double depth, double var) {
+             return DepthSample{t, depth, var};
+           }),
+           py::arg("t"), py::arg("depth"), py::arg("var") = kNaN)
       .def_readwrite("t", &DepthSample::t, "Stamp, s.")
       .def_readwrite("depth", &DepthSample::depth, "m below the surface.")
       .def_readwrite("var", &DepthSample::var, "m^2; NaN if unknown.")
-      .def("__repr__", [](const DepthSample& d) { return "DepthSample(t=" + num(d.t) + ", depth=" + num(d.depth) + ")"; });
+      .def("__repr__",
+           [](const DepthSample& d) { return "DepthSample(t=" + num(d.t) + ", depth=" + num(d.depth) + ")"; });
 
   py::class_<EstimatorParams>(m, "EstimatorParams", R"doc(
 Parameters of a StreamingEstimator with the flat names of gridnav.pipeline.EstimatorConfig (which
 builds one and documents every field).  Validated when the estimator is built.)doc")
       .def(py::init<>())
       // network
-      .def_property("nx", [](const EstimatorParams& p) { return p.network.nx; },
-                    [](EstimatorParams& p, int v) { p.network.nx = v; })
-      .def_property("ny", [](const EstimatorParams& p) { return p.network.ny; },
-                    [](EstimatorParams& p, int v) { p.network.ny = v; })
-      .def_property("I", [](const EstimatorParams& p) { return p.network.I; },
-                    [](EstimatorParams& p, double v) { p.network.I = v; })
-      .def_property("T", [](const EstimatorParams& p) { return p.network.T; },
-                    [](EstimatorParams& p, double v) { p.network.T = v; })
-      .def_property("sigma", [](const EstimatorParams& p) { return p.network.sigma; },
-                    [](EstimatorParams& p, double v) { p.network.sigma = v; })
-      .def_property("tau", [](const EstimatorParams& p) { return p.network.tau; },
-                    [](EstimatorParams& p, double v) { p.network.tau = v; })
-      .def_property("metric", [](const EstimatorParams& p) { return to_string(p.network.metric); },
-                    [](EstimatorParams& p, const std::string& v) { p.network.metric = parse_metric(v); })
-      .def_property("method", [](const EstimatorParams& p) { return to_string(p.network.method); },
-                    [](EstimatorParams& p, const std::string& v) { p.network.method = parse_method(v); })
-      .def_property("seed", [](const EstimatorParams& p) { return p.network.seed; },
-                    [](EstimatorParams& p, long long v) {
-                      if (v < 0) throw py::value_error("seed must be a non-negative integer, got " + std::to_string(v));
-                      p.network.seed = static_cast<std::uint64_t>(v);
-                    })
+      .def_property(
+          "nx", [](const EstimatorParams& p) { return p.network.nx; },
+          [](EstimatorParams& p, int v) { p.network.nx = v; })
+      .def_property(
+          "ny", [](const EstimatorParams& p) { return p.network.ny; },
+          [](EstimatorParams& p, int v) { p.network.ny = v; })
+      .def_property(
+          "I", [](const EstimatorParams& p) { return p.network.I; },
+          [](EstimatorParams& p, double v) { p.network.I = v; })
+      .def_property(
+          "T", [](const EstimatorParams& p) { return p.network.T; },
+          [](EstimatorParams& p, double v) { p.network.T = v; })
+      .def_property(
+          "sigma", [](const EstimatorParams& p) { return p.network.sigma; },
+          [](EstimatorParams& p, double v) { p.network.sigma = v; })
+      .def_property(
+          "tau", [](const EstimatorParams& p) { return p.network.tau; },
+          [](EstimatorParams& p, double v) { p.network.tau = v; })
+      .def_property(
+          "metric", [](const EstimatorParams& p) { return to_string(p.network.metric); },
+          [](EstimatorParams& p, const std::string& v) { p.network.metric = parse_metric(v); })
+      .def_property(
+          "method", [](const EstimatorParams& p) { return to_string(p.network.method); },
+          [](EstimatorParams& p, const std::string& v) { p.network.method = parse_method(v); })
+      .def_property(
+          "seed", [](const EstimatorParams& p) { return p.network.seed; },
+          [](EstimatorParams& p, long long v) {
+            if (v < 0) throw py::value_error("seed must be a non-negative integer, got " + std::to_string(v));
+            p.network.seed = static_cast<std::uint64_t>(v);
+          })
       // integrator
-      .def_property("alpha", [](const EstimatorParams& p) { return p.integrator.alpha; },
-                    [](EstimatorParams& p, double v) { p.integrator.alpha = v; })
-      .def_property("beta", [](const EstimatorParams& p) { return p.integrator.beta; },
-                    [](EstimatorParams& p, double v) { p.integrator.beta = v; })
+      .def_property(
+          "alpha", [](const EstimatorParams& p) { return p.integrator.alpha; },
+          [](EstimatorParams& p, double v) { p.integrator.alpha = v; })
+      .def_property(
+          "beta", [](const EstimatorParams& p) { return p.integrator.beta; },
+          [](EstimatorParams& p, double v) { p.integrator.beta = v; })
       .def_property(
           "gamma", [](const EstimatorParams& p) { return p.integrator.gamma; },
           [](EstimatorParams& p, py::object v) { p.integrator.gamma = v.is_none() ? 0.0 : v.cast<double>(); },
           "m per sheet unit; None or 0: 1/alpha.")
-      .def_property("settle_steps", [](const EstimatorParams& p) { return p.integrator.settle_steps; },
-                    [](EstimatorParams& p, int v) { p.integrator.settle_steps = v; })
-      .def_property("max_shift", [](const EstimatorParams& p) { return p.integrator.max_shift; },
-                    [](EstimatorParams& p, double v) { p.integrator.max_shift = v; })
-      .def_property("settle_tolerance", [](const EstimatorParams& p) { return p.integrator.settle_tolerance; },
-                    [](EstimatorParams& p, double v) { p.integrator.settle_tolerance = v; })
-      .def_property("max_settle_steps", [](const EstimatorParams& p) { return p.integrator.max_settle_steps; },
-                    [](EstimatorParams& p, int v) { p.integrator.max_settle_steps = v; })
+      .def_property(
+          "settle_steps", [](const EstimatorParams& p) { return p.integrator.settle_steps; },
+          [](EstimatorParams& p, int v) { p.integrator.settle_steps = v; })
+      .def_property(
+          "max_shift", [](const EstimatorParams& p) { return p.integrator.max_shift; },
+          [](EstimatorParams& p, double v) { p.integrator.max_shift = v; })
+      .def_property(
+          "settle_tolerance", [](const EstimatorParams& p) { return p.integrator.settle_tolerance; },
+          [](EstimatorParams& p, double v) { p.integrator.settle_tolerance = v; })
+      .def_property(
+          "max_settle_steps", [](const EstimatorParams& p) { return p.integrator.max_settle_steps; },
+          [](EstimatorParams& p, int v) { p.integrator.max_settle_steps = v; })
       // EKF
       .def_readwrite("ekf", &EstimatorParams::ekf)
       .def_property(
@@ -455,9 +475,8 @@ builds one and documents every field).  Validated when the estimator is built.)d
           "initial_estimate_covariance",
           [](const EstimatorParams& p) { return Matrix6d(p.ekf_params.initial_estimate_covariance); },
           [](EstimatorParams& p, py::object v) {
-            p.ekf_params.initial_estimate_covariance = v.is_none()
-                                                           ? EkfParams::default_initial_estimate_covariance()
-                                                           : as_covariance6(v, "initial_estimate_covariance");
+            p.ekf_params.initial_estimate_covariance = v.is_none() ? EkfParams::default_initial_estimate_covariance()
+                                                                   : as_covariance6(v, "initial_estimate_covariance");
           })
       // sensors, covariance model, timing
       .def_readwrite("default_dvl_std", &EstimatorParams::default_dvl_std)
@@ -475,9 +494,12 @@ builds one and documents every field).  Validated when the estimator is built.)d
           "attitude",
           [](const EstimatorParams& p) { return p.attitude == EstimatorParams::Attitude::kAuto ? "auto" : "yaw"; },
           [](EstimatorParams& p, const std::string& v) {
-            if (v == "auto") p.attitude = EstimatorParams::Attitude::kAuto;
-            else if (v == "yaw") p.attitude = EstimatorParams::Attitude::kYawOnly;
-            else throw py::value_error("attitude must be 'auto' (roll and pitch where given) or 'yaw', got '" + v + "'");
+            if (v == "auto")
+              p.attitude = EstimatorParams::Attitude::kAuto;
+            else if (v == "yaw")
+              p.attitude = EstimatorParams::Attitude::kYawOnly;
+            else
+              throw py::value_error("attitude must be 'auto' (roll and pitch where given) or 'yaw', got '" + v + "'");
           })
       .def_readwrite("heading_offset", &EstimatorParams::heading_offset)
       .def_readwrite("fix_rejection_threshold", &EstimatorParams::fix_rejection_threshold)
@@ -499,19 +521,22 @@ builds one and documents every field).  Validated when the estimator is built.)d
             for (const auto& [alpha, beta, nx, ny] : specs) p.modules.push_back(ModuleSpec{alpha, beta, nx, ny});
           },
           "[(alpha, beta, nx, ny), ...] per module; empty: one module from alpha, beta, nx, ny.")
-      .def_property("noise_std", [](const EstimatorParams& p) { return p.network.noise_std; },
-                    [](EstimatorParams& p, double v) { p.network.noise_std = v; })
+      .def_property(
+          "noise_std", [](const EstimatorParams& p) { return p.network.noise_std; },
+          [](EstimatorParams& p, double v) { p.network.noise_std = v; })
       .def_readwrite("phase_tolerance", &EstimatorParams::phase_tolerance)
       .def_readwrite("decode_range_m", &EstimatorParams::decode_range_m)
       .def_readwrite("module_feedback", &EstimatorParams::module_feedback)
-      .def_property("heading_offset_std", [](const EstimatorParams& p) { return p.fusion_params.heading_offset_std; },
-                    [](EstimatorParams& p, double v) { p.fusion_params.heading_offset_std = v; })
-      .def_property("heading_offset_random_walk",
-                    [](const EstimatorParams& p) { return p.fusion_params.heading_offset_random_walk; },
-                    [](EstimatorParams& p, double v) { p.fusion_params.heading_offset_random_walk = v; })
-      .def_property("dvl_scale_random_walk",
-                    [](const EstimatorParams& p) { return p.fusion_params.dvl_scale_random_walk; },
-                    [](EstimatorParams& p, double v) { p.fusion_params.dvl_scale_random_walk = v; })
+      .def_property(
+          "heading_offset_std", [](const EstimatorParams& p) { return p.fusion_params.heading_offset_std; },
+          [](EstimatorParams& p, double v) { p.fusion_params.heading_offset_std = v; })
+      .def_property(
+          "heading_offset_random_walk",
+          [](const EstimatorParams& p) { return p.fusion_params.heading_offset_random_walk; },
+          [](EstimatorParams& p, double v) { p.fusion_params.heading_offset_random_walk = v; })
+      .def_property(
+          "dvl_scale_random_walk", [](const EstimatorParams& p) { return p.fusion_params.dvl_scale_random_walk; },
+          [](EstimatorParams& p, double v) { p.fusion_params.dvl_scale_random_walk = v; })
       .def_readwrite("max_imu_gap_s", &EstimatorParams::max_imu_gap_s)
       .def_readwrite("max_latency_s", &EstimatorParams::max_latency_s)
       .def_property(
@@ -527,13 +552,12 @@ covariance growing by (gap_speed_std tau)^2); v_body (3,) m/s FLU and dvl_cov (3
 received (NaN: unknown); grid_xy, dr_xy (2,); grid_cov (2, 2) m^2: the dead-reckoning covariance
 of these inputs, published with the grid estimate (the network has no uncertainty of its own);
 ekf_state (6,) [x, y, yaw, vx, vy, vyaw] and ekf_cov (6, 6), or None when the EKF is off.)doc")
-      .def(py::init(&make_output), py::kw_only(), py::arg("t"), py::arg("valid"), py::arg("heading"),
-           py::arg("v_body"), py::arg("grid_xy"), py::arg("dr_xy"), py::arg("grid_cov"),
-           py::arg("ekf_state") = py::none(), py::arg("ekf_cov") = py::none(), py::arg("heading_var") = kNaN,
-           py::arg("dvl_cov") = py::none(), py::arg("in_gap") = false, py::arg("z") = 0.0, py::arg("z_var") = 0.0,
-           py::arg("fusion_xy") = py::none(), py::arg("fusion_cov") = py::none(), py::arg("heading_offset") = 0.0,
-           py::arg("heading_offset_var") = 0.0, py::arg("dvl_scale") = 0.0, py::arg("dvl_scale_var") = 0.0,
-           py::arg("phase_residual") = 0.0)
+      .def(py::init(&make_output), py::kw_only(), py::arg("t"), py::arg("valid"), py::arg("heading"), py::arg("v_body"),
+           py::arg("grid_xy"), py::arg("dr_xy"), py::arg("grid_cov"), py::arg("ekf_state") = py::none(),
+           py::arg("ekf_cov") = py::none(), py::arg("heading_var") = kNaN, py::arg("dvl_cov") = py::none(),
+           py::arg("in_gap") = false, py::arg("z") = 0.0, py::arg("z_var") = 0.0, py::arg("fusion_xy") = py::none(),
+           py::arg("fusion_cov") = py::none(), py::arg("heading_offset") = 0.0, py::arg("heading_offset_var") = 0.0,
+           py::arg("dvl_scale") = 0.0, py::arg("dvl_scale_var") = 0.0, py::arg("phase_residual") = 0.0)
       .def_readonly("t", &EstimateOutput::t)
       .def_readonly("valid", &EstimateOutput::valid)
       .def_readonly("heading", &EstimateOutput::heading)
@@ -574,11 +598,12 @@ ekf_state (6,) [x, y, yaw, vx, vy, vyaw] and ekf_cov (6, 6), or None when the EK
                     "With several grid modules: the decode's largest phase residual, sheet units (0 otherwise).")
       .def_readonly("interval_dt", &EstimateOutput::interval_dt,
                     "s: the interval this sample closed, as integrated (0: none, e.g. in a gap).")
-      .def_property_readonly("interval_velocity",
-                             [](const EstimateOutput& o) { return Eigen::Vector2d(o.interval_velocity); },
-                             "(2,) m/s, world ENU: the interval's integrated velocity.")
-      .def_property_readonly("cell_activity", [](const EstimateOutput& o) { return Eigen::VectorXd(o.cell_activity); },
-                             "(K,) activity of EstimatorConfig.record_cells after this sample.")
+      .def_property_readonly(
+          "interval_velocity", [](const EstimateOutput& o) { return Eigen::Vector2d(o.interval_velocity); },
+          "(2,) m/s, world ENU: the interval's integrated velocity.")
+      .def_property_readonly(
+          "cell_activity", [](const EstimateOutput& o) { return Eigen::VectorXd(o.cell_activity); },
+          "(K,) activity of EstimatorConfig.record_cells after this sample.")
       .def("__repr__", [](const EstimateOutput& o) {
         return "EstimateOutput(t=" + num(o.t) + ", valid=" + (o.valid ? "True" : "False") + ", grid=(" +
                num(o.grid_xy.x()) + ", " + num(o.grid_xy.y()) + ") m)";
@@ -638,14 +663,13 @@ ekf_state (6,) [x, y, yaw, vx, vy, vyaw] and ekf_cov (6, 6), or None when the EK
            "End of input: drop samples that can never get a heading (counted), return the outputs.")
       .def(
           "run",
-          [](StreamingEstimator& e, ArrayLike imu_t, ArrayLike imu_yaw, ArrayLike imu_yaw_rate,
-             ArrayLike imu_yaw_var, ArrayLike imu_yaw_rate_var, ArrayLike dvl_t, ArrayLike dvl_v_body,
-             ArrayLike dvl_valid, ArrayLike dvl_cov, std::vector<double> snapshot_times, bool flush,
-             py::typing::Optional<ArrayLike> imu_roll, py::typing::Optional<ArrayLike> imu_pitch,
-             py::typing::Optional<ArrayLike> fix_t, py::typing::Optional<ArrayLike> fix_xyz,
-             py::typing::Optional<ArrayLike> fix_cov, py::typing::Optional<py::typing::List<py::str>> fix_source,
-             py::typing::Optional<ArrayLike> depth_t, py::typing::Optional<ArrayLike> depth,
-             py::typing::Optional<ArrayLike> depth_var) -> ResultDict {
+          [](StreamingEstimator& e, ArrayLike imu_t, ArrayLike imu_yaw, ArrayLike imu_yaw_rate, ArrayLike imu_yaw_var,
+             ArrayLike imu_yaw_rate_var, ArrayLike dvl_t, ArrayLike dvl_v_body, ArrayLike dvl_valid, ArrayLike dvl_cov,
+             std::vector<double> snapshot_times, bool flush, py::typing::Optional<ArrayLike> imu_roll,
+             py::typing::Optional<ArrayLike> imu_pitch, py::typing::Optional<ArrayLike> fix_t,
+             py::typing::Optional<ArrayLike> fix_xyz, py::typing::Optional<ArrayLike> fix_cov,
+             py::typing::Optional<py::typing::List<py::str>> fix_source, py::typing::Optional<ArrayLike> depth_t,
+             py::typing::Optional<ArrayLike> depth, py::typing::Optional<ArrayLike> depth_var) -> ResultDict {
             const Eigen::VectorXd it = as_vector(imu_t, "imu_t");
             const py::ssize_t m_imu = it.size();
             const Eigen::VectorXd iy = as_vector(imu_yaw, "imu_yaw", m_imu);
@@ -679,7 +703,8 @@ ekf_state (6,) [x, y, yaw, vx, vy, vyaw] and ekf_cov (6, 6), or None when the EK
               std::vector<std::string> sources;
               if (!fix_source.is_none()) sources = fix_source.cast<std::vector<std::string>>();
               if (!sources.empty() && static_cast<py::ssize_t>(sources.size()) != k)
-                throw py::value_error("fix_source must have " + k_s + " entries, got " + std::to_string(sources.size()));
+                throw py::value_error("fix_source must have " + k_s + " entries, got " +
+                                      std::to_string(sources.size()));
               fixes.resize(static_cast<std::size_t>(k));
               for (py::ssize_t i = 0; i < k; ++i) {
                 PositionFix& f = fixes[static_cast<std::size_t>(i)];
@@ -703,8 +728,8 @@ ekf_state (6,) [x, y, yaw, vx, vy, vyaw] and ekf_cov (6, 6), or None when the EK
             std::unique_ptr<OutputColumns> columns;
             {
               py::gil_scoped_release release;
-              outs = e.run(ImuSeries{it, iy, ir, iv, irv, iroll, ipitch}, DvlSeries{dt, v_map, valid_map, c_map},
-                           fixes, depth_samples, snapshot_times, &snaps, flush, &records);
+              outs = e.run(ImuSeries{it, iy, ir, iv, irv, iroll, ipitch}, DvlSeries{dt, v_map, valid_map, c_map}, fixes,
+                           depth_samples, snapshot_times, &snaps, flush, &records);
               columns = std::make_unique<OutputColumns>(outs, e.ekf() != nullptr, e.fusion() != nullptr);
             }
             py::dict d = columns->to_python();
@@ -716,11 +741,10 @@ ekf_state (6,) [x, y, yaw, vx, vy, vyaw] and ekf_cov (6, 6), or None when the EK
           },
           py::arg("imu_t"), py::arg("imu_yaw"), py::arg("imu_yaw_rate"), py::arg("imu_yaw_var"),
           py::arg("imu_yaw_rate_var"), py::arg("dvl_t"), py::arg("dvl_v_body"), py::arg("dvl_valid"),
-          py::arg("dvl_cov"), py::arg("snapshot_times") = std::vector<double>(), py::arg("flush") = true,
-          py::kw_only(), py::arg("imu_roll") = py::none(), py::arg("imu_pitch") = py::none(),
-          py::arg("fix_t") = py::none(), py::arg("fix_xyz") = py::none(), py::arg("fix_cov") = py::none(),
-          py::arg("fix_source") = py::none(), py::arg("depth_t") = py::none(), py::arg("depth") = py::none(),
-          py::arg("depth_var") = py::none(),
+          py::arg("dvl_cov"), py::arg("snapshot_times") = std::vector<double>(), py::arg("flush") = true, py::kw_only(),
+          py::arg("imu_roll") = py::none(), py::arg("imu_pitch") = py::none(), py::arg("fix_t") = py::none(),
+          py::arg("fix_xyz") = py::none(), py::arg("fix_cov") = py::none(), py::arg("fix_source") = py::none(),
+          py::arg("depth_t") = py::none(), py::arg("depth") = py::none(), py::arg("depth_var") = py::none(),
           R"doc(
 Batch replay in C++ without the GIL: the attitude series (m,), DVL series (n,) and optional fix
 (k,) and depth series merged by stamp (attitude, depth, fixes, DVL on equal stamps), fed exactly
@@ -748,7 +772,9 @@ fusion is off); snapshots: [(t, (ny, nx) activity), ...]; fixes: the fix records
            "A depth sample (DepthSample).")
       .def(
           "add_depth",
-          [](StreamingEstimator& e, double t, double depth, double var) { e.add_depth(DepthSample{t, depth, var}); },
+          [](StreamingEstimator& e, double t, double depth, double var) {
+            e.add_depth(DepthSample{t, depth, var});
+          },
           py::arg("t"), py::arg("depth"), py::arg("var") = kNaN, "Depth: t (s), depth (m, positive down), var (m^2).")
       .def(
           "poll_fixes", [](StreamingEstimator& e) { return fix_records_to_python(e.poll_fixes()); },
@@ -756,8 +782,8 @@ fusion is off); snapshots: [(t, (ny, nx) activity), ...]; fixes: the fix records
           "fusion (FixDecision codes), grid_mahalanobis, ekf_mahalanobis, fusion_mahalanobis, late, revision.")
       .def_property_readonly("pending_count", &StreamingEstimator::pending_count,
                              "DVL samples waiting for a heading at or after their stamp.")
-      .def_property_readonly("counters", [](const StreamingEstimator& e) { return e.counters(); },
-                             "EstimatorCounters (a copy).")
+      .def_property_readonly(
+          "counters", [](const StreamingEstimator& e) { return e.counters(); }, "EstimatorCounters (a copy).")
       .def_property_readonly(
           "gaps",
           [](const StreamingEstimator& e) {
@@ -768,9 +794,9 @@ fusion is off); snapshots: [(t, (ny, nx) activity), ...]; fixes: the fix records
           "[(t_last_valid, t), ...] s: DVL gaps longer than max_gap_s that were not bridged.")
       .def("position_covariance", &StreamingEstimator::position_covariance,
            "(2, 2) m^2 covariance of the grid / dead-reckoning position now (world ENU).")
-      .def_property_readonly("grid_position",
-                             [](const StreamingEstimator& e) { return Eigen::Vector2d(e.grid_position()); },
-                             "(2,) m, world ENU: the grid-cell estimate now.")
+      .def_property_readonly(
+          "grid_position", [](const StreamingEstimator& e) { return Eigen::Vector2d(e.grid_position()); },
+          "(2,) m, world ENU: the grid-cell estimate now.")
       .def_property_readonly(
           "dead_reckoning_position",
           [](const StreamingEstimator& e) { return Eigen::Vector2d(e.dead_reckoning_position()); },

@@ -10,8 +10,8 @@ using namespace gridnav;
 using gridnav_py::ArrayLike;
 using gridnav_py::as_matrix_n2;
 using gridnav_py::as_vector2;
-using gridnav_py::FloatArray;
 using gridnav_py::float_array;
+using gridnav_py::FloatArray;
 using gridnav_py::RowMatrixX2d;
 using gridnav_py::to_numpy;
 
@@ -85,8 +85,7 @@ void bind_integrator(py::module_& m) {
            py::arg("settle_tolerance") = IntegratorParams().settle_tolerance,
            py::arg("max_settle_steps") = IntegratorParams().max_settle_steps)
       .def(
-          "update",
-          [](PathIntegrator& p, double vx, double vy, double dt) { return to_numpy(p.update(vx, vy, dt)); },
+          "update", [](PathIntegrator& p, double vx, double vy, double dt) { return to_numpy(p.update(vx, vy, dt)); },
           py::arg("vx"), py::arg("vy"), py::arg("dt"),
           "World-frame velocity (vx, vy), m/s, ENU, held over dt >= 0 s (dt = 0: no step); returns the\n"
           "position, shape (2,), metres, world frame.")
@@ -155,8 +154,8 @@ void bind_integrator(py::module_& m) {
         std::ostringstream os;
         os << "PathIntegrator(alpha=" << p.params().alpha << ", beta=" << p.params().beta
            << ", gamma=" << p.params().effective_gamma() << ", settle_steps=" << p.params().settle_steps
-           << ", max_shift=" << p.params().max_shift << "; position=(" << p.position().x() << ", "
-           << p.position().y() << ") m, network_steps=" << p.network_steps() << ")";
+           << ", max_shift=" << p.params().max_shift << "; position=(" << p.position().x() << ", " << p.position().y()
+           << ") m, network_steps=" << p.network_steps() << ")";
         return os.str();
       });
 }

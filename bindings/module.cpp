@@ -11,7 +11,9 @@ void bind_estimator(py::module_& m);
 void bind_modules(py::module_& m);
 
 PYBIND11_MODULE(_core, m) {
-  m.doc() = "gridnav C++ core: twisted-torus grid-cell network, bump decoder, path integrator, EKF baseline, streaming estimator";
+  m.doc() =
+      "gridnav C++ core: twisted-torus grid-cell network, bump decoder, path integrator, EKF baseline, streaming "
+      "estimator";
   bind_network(m);
   bind_integrator(m);
   bind_ekf(m);

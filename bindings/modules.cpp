@@ -100,8 +100,9 @@ void bind_modules(py::module_& m) {
             const RowMatrixX2d v = as_matrix_n2(velocities, "velocities");
             const py::ssize_t n = v.rows();
             const FloatArray d = float_array(dt, "dt", {{}, {n}}, "a scalar or one entry per velocity row");
-            const Eigen::VectorXd steps = d.ndim() == 0 ? Eigen::VectorXd::Constant(n, *d.data())
-                                                        : Eigen::VectorXd(Eigen::Map<const Eigen::VectorXd>(d.data(), n));
+            const Eigen::VectorXd steps = d.ndim() == 0
+                                              ? Eigen::VectorXd::Constant(n, *d.data())
+                                              : Eigen::VectorXd(Eigen::Map<const Eigen::VectorXd>(d.data(), n));
             for (py::ssize_t k = 0; k < n; ++k)
               if (!v.row(k).allFinite() || !(std::isfinite(steps[k]) && steps[k] >= 0.0))
                 throw py::value_error("row " + std::to_string(k) + ": velocities and dt must be finite, dt >= 0");
@@ -116,11 +117,13 @@ void bind_modules(py::module_& m) {
       .def(
           "reanchor", [](ModuleSet& s, ArrayLike position) { s.reanchor(as_vector2(position, "position")); },
           py::arg("position"), "Place-cell feedback: every module's bump moved so its phase encodes position (2,) m.")
-      .def("decode", [](const ModuleSet& s) { return decode_dict(s.decode()); },
-           "The position (2,) m the phases encode, by a global search: a dict with position, max_residual\n"
-           "(sheet units), sum_squares, runner_up (the best elsewhere), candidates, confident.")
       .def(
-          "decode_near", [](const ModuleSet& s, ArrayLike hint) { return decode_dict(s.decode_near(as_vector2(hint, "hint"))); },
+          "decode", [](const ModuleSet& s) { return decode_dict(s.decode()); },
+          "The position (2,) m the phases encode, by a global search: a dict with position, max_residual\n"
+          "(sheet units), sum_squares, runner_up (the best elsewhere), candidates, confident.")
+      .def(
+          "decode_near",
+          [](const ModuleSet& s, ArrayLike hint) { return decode_dict(s.decode_near(as_vector2(hint, "hint"))); },
           py::arg("hint"), "As decode, from a hint (2,) m (the search only when the hint does not check out).")
       .def(
           "phase_deltas",
@@ -131,9 +134,11 @@ void bind_modules(py::module_& m) {
           },
           "Each module's phase change (2,) since the anchor, sheet units.")
       .def(
-          "module", [](ModuleSet& s, int k) -> PathIntegrator& {
+          "module",
+          [](ModuleSet& s, int k) -> PathIntegrator& {
             if (k < 0 || k >= s.size())
-              throw py::value_error("module must be in [0, " + std::to_string(s.size()) + "), got " + std::to_string(k));
+              throw py::value_error("module must be in [0, " + std::to_string(s.size()) + "), got " +
+                                    std::to_string(k));
             return s.module(k);
           },
           py::arg("k"), py::return_value_policy::reference_internal, "Module k's PathIntegrator (and its network).")
@@ -154,27 +159,29 @@ void bind_modules(py::module_& m) {
             return out;
           },
           "Orientations beta (rad), one per module.")
-      .def_property_readonly("anchor", [](const ModuleSet& s) { return to_numpy(s.anchor()); },
-                             "Where the modules were anchored (2,) m.")
+      .def_property_readonly(
+          "anchor", [](const ModuleSet& s) { return to_numpy(s.anchor()); }, "Where the modules were anchored (2,) m.")
       .def_static(
           "unambiguous_range",
-          [](std::vector<double> spacings, double beta, double orientation_step, double tolerance, double search_limit) {
+          [](std::vector<double> spacings, double beta, double orientation_step, double tolerance,
+             double search_limit) {
             const auto geo = ModuleSet::geometry(specs_from(spacings, beta, orientation_step, 4, 4));
             py::gil_scoped_release release;
             return PhaseDecoder::unambiguous_range(geo, tolerance, search_limit);
           },
-          py::arg("spacings"), py::arg("beta") = 0.0, py::arg("orientation_step") = 7.0 * 3.14159265358979323846 / 180.0,
-          py::arg("tolerance") = 0.05, py::arg("search_limit") = 5000.0,
+          py::arg("spacings"), py::arg("beta") = 0.0,
+          py::arg("orientation_step") = 7.0 * 3.14159265358979323846 / 180.0, py::arg("tolerance") = 0.05,
+          py::arg("search_limit") = 5000.0,
           "Side (m) of the largest square decoded unambiguously: the Chebyshev distance of the nearest\n"
           "displacement at which every module's phase repeats within tolerance (inf beyond search_limit).")
       .def_static(
           "theoretical_range",
           [](std::vector<double> spacings, double beta, double orientation_step, double tolerance) {
-            return PhaseDecoder::theoretical_range(ModuleSet::geometry(specs_from(spacings, beta, orientation_step, 4, 4)),
-                                                   tolerance);
+            return PhaseDecoder::theoretical_range(
+                ModuleSet::geometry(specs_from(spacings, beta, orientation_step, 4, 4)), tolerance);
           },
-          py::arg("spacings"), py::arg("beta") = 0.0, py::arg("orientation_step") = 7.0 * 3.14159265358979323846 / 180.0,
-          py::arg("tolerance") = 0.05,
+          py::arg("spacings"), py::arg("beta") = 0.0,
+          py::arg("orientation_step") = 7.0 * 3.14159265358979323846 / 180.0, py::arg("tolerance") = 0.05,
           "The expected unambiguous range (m) for incommensurate lattices, comparable with unambiguous_range:\n"
           "half the side of the square expected to hold one accidental match.")
       .def_static(

@@ -115,8 +115,8 @@ void bind_network(py::module_& m) {
       "Shortest representative of the sheet vector d, shape (2,), on the twisted torus: d minus its\n"
       "nearest lattice point.  Sheet units; returns shape (2,).");
   m.def(
-      "distance_exact", [](ArrayLike d) { return SheetGeometry::distance_exact(as_vector2(d, "d")); },
-      py::arg("d"), "||d||_tri: distance from the sheet vector d, shape (2,), to the nearest lattice point (sheet units).");
+      "distance_exact", [](ArrayLike d) { return SheetGeometry::distance_exact(as_vector2(d, "d")); }, py::arg("d"),
+      "||d||_tri: distance from the sheet vector d, shape (2,), to the nearest lattice point (sheet units).");
   m.def(
       "distance_guanella7", [](ArrayLike d) { return SheetGeometry::distance_guanella7(as_vector2(d, "d")); },
       py::arg("d"),
@@ -151,7 +151,8 @@ void bind_network(py::module_& m) {
           "representable in double precision.")
       .def(
           "set_activity", [](GridCellNetwork& n, ArrayLike A) { n.set_activity(as_vector(A, "A", n.size())); },
-          py::arg("A"), "Set the literal activity A, shape (N,), flat index iy * nx + ix: non-negative, finite, not all zero.")
+          py::arg("A"),
+          "Set the literal activity A, shape (N,), flat index iy * nx + ix: non-negative, finite, not all zero.")
       .def(
           "bump_phase", [](const GridCellNetwork& n) { return to_numpy(BumpDecoder(n.sheet()).phase(n.activity())); },
           "Bump position on the sheet from the population vectors along b1 and b2, shape (2,), sheet units.")
@@ -166,7 +167,8 @@ void bind_network(py::module_& m) {
           "Connected groups (8-neighbourhood, across the twisted edges) of cells above threshold * max(a),\n"
           "threshold in (0, 1).")
       .def(
-          "coherence", [](const GridCellNetwork& n) { return to_numpy(BumpDecoder(n.sheet()).coherence(n.activity())); },
+          "coherence",
+          [](const GridCellNetwork& n) { return to_numpy(BumpDecoder(n.sheet()).coherence(n.activity())); },
           "|population vector| / sum(a) along b1 and b2, shape (2,), in [0, 1]: ~0.59 for the default\n"
           "single bump.")
       .def(
@@ -177,15 +179,20 @@ void bind_network(py::module_& m) {
       .def_property_readonly(
           "cell_positions", [](const GridCellNetwork& n) { return to_numpy(n.sheet().cell_positions()); },
           "Cell positions c_l on the sheet, shape (N, 2), row = flat index, sheet units.")
-      .def_property_readonly("nx", [](const GridCellNetwork& n) { return n.params().nx; }, "Cells along x.")
-      .def_property_readonly("ny", [](const GridCellNetwork& n) { return n.params().ny; }, "Cells along y.")
+      .def_property_readonly(
+          "nx", [](const GridCellNetwork& n) { return n.params().nx; }, "Cells along x.")
+      .def_property_readonly(
+          "ny", [](const GridCellNetwork& n) { return n.params().ny; }, "Cells along y.")
       .def_property_readonly("size", &GridCellNetwork::size, "N = nx * ny.")
       .def_property_readonly("steps", &GridCellNetwork::steps, "Iterations run so far.")
-      .def_property_readonly("I", [](const GridCellNetwork& n) { return n.params().I; }, "Excitation intensity.")
-      .def_property_readonly("T", [](const GridCellNetwork& n) { return n.params().T; }, "Inhibition shift.")
+      .def_property_readonly(
+          "I", [](const GridCellNetwork& n) { return n.params().I; }, "Excitation intensity.")
+      .def_property_readonly(
+          "T", [](const GridCellNetwork& n) { return n.params().T; }, "Inhibition shift.")
       .def_property_readonly(
           "sigma", [](const GridCellNetwork& n) { return n.params().sigma; }, "Gaussian width, sheet units.")
-      .def_property_readonly("tau", [](const GridCellNetwork& n) { return n.params().tau; }, "Stabilization strength.")
+      .def_property_readonly(
+          "tau", [](const GridCellNetwork& n) { return n.params().tau; }, "Stabilization strength.")
       .def_property_readonly(
           "metric", [](const GridCellNetwork& n) { return to_string(n.params().metric); }, "'exact' or 'guanella7'.")
       .def_property_readonly(

@@ -2,7 +2,8 @@
 # Set up gridnav on a fresh Debian 12 machine: system packages (Eigen, GoogleTest, ROS 1 from
 # Debian), a virtual environment in .venv that sees Debian's rospy, the test tools (pytest, and
 # pybind11-stubgen and mypy for the type stub, see scripts/gen-stubs.sh; evo, the trajectory
-# evaluation tool that tests/test_tum.py runs on --tum output), and the package itself.
+# evaluation tool that tests/test_tum.py runs on --tum output; ruff and clang-format for
+# scripts/lint.sh), and the package itself.
 # Then `source scripts/env.sh` to use it (the venv, and ros1_node on ROS_PACKAGE_PATH).
 # Idempotent: rerunning only installs what is missing.  Run as root (or with sudo available).
 set -euo pipefail
@@ -17,7 +18,9 @@ APT_PACKAGES=(
   python3-sensor-msgs python3-nav-msgs python3-geometry-msgs python3-std-msgs python3-diagnostic-msgs
   python3-tf2-msgs python3-diagnostic-updater
   python3-genpy python3-yaml
+  clang-format
 )
+# clang-format: scripts/lint.sh checks the C++ layout (.clang-format) with it.
 # rosbash: rosrun (it brings rospack-tools, for rospack, and catkin, for catkin_find; both
 # are named so that the list says what is used).  python3-tf2-msgs: lets rostopic, rosbag and
 # rviz decode /tf.  python3-diagnostic-updater: the node's /diagnostics.
@@ -50,7 +53,7 @@ fi
 .venv/bin/python -m pip install -q --upgrade pip
 .venv/bin/python -m pip install -q "scikit-build-core>=0.10" "pybind11>=3.0" "numpy>=1.22" "matplotlib>=3.5" \
   "rosbags>=0.9.20,<0.12" "tomli-w>=1.0" "scipy>=1.7" "pytest>=7" "pybind11-stubgen==3.0.0" "mypy>=1.10" \
-  "hypothesis>=6" "evo>=1.38,<2"
+  "hypothesis>=6" "evo>=1.38,<2" "ruff==0.8.6"
 echo "[setup] building and installing gridnav"
 .venv/bin/python -m pip install -q --no-build-isolation .
 .venv/bin/python -c "import gridnav, rospy; print('[setup] gridnav', gridnav.__version__, 'ready in .venv')"

@@ -1,8 +1,12 @@
 #!/usr/bin/env bash
-# Set everything up (scripts/setup.sh), then run the C++ tests (ctest) and the Python tests (pytest).
+# Set everything up (scripts/setup.sh), check the style (scripts/lint.sh), then run the C++ tests
+# (ctest) and the Python tests (pytest).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/setup.sh
+
+echo "[test] style: ruff, clang-format"
+bash scripts/lint.sh
 
 echo "[test] C++: configure, build, ctest"
 # The bench tool is built too (not run), so that it keeps compiling.

@@ -15,7 +15,7 @@ import numpy as np
 import pytest
 
 from gridnav import cli
-from gridnav.io import LogReadError, bag_info, load_log, read_bag, read_csv_log, write_bag
+from gridnav.io import LogReadError, bag_info, load_log, read_bag, write_bag
 from gridnav.pipeline import EstimatorConfig
 from gridnav.sim import load_scenario, simulate
 

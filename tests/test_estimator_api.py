@@ -122,7 +122,8 @@ def test_outputs_carry_what_the_node_publishes(short_log):
     np.testing.assert_array_equal(res.v_body, short_log.dvl.v_body[:n])
     assert np.all(res.heading_var > 0)
     # The simulated AHRS reports its variance: the covariance model used it, not the default.
-    assert np.all(res.heading_var == short_log.imu.yaw_var[0]) and short_log.imu.yaw_var[0] != SMALL.default_yaw_std ** 2
+    assert np.all(res.heading_var == short_log.imu.yaw_var[0])
+    assert short_log.imu.yaw_var[0] != SMALL.default_yaw_std ** 2
     # EKF covariances stay symmetric positive semidefinite.
     assert np.max(np.abs(res.ekf_cov - res.ekf_cov.transpose(0, 2, 1))) == 0.0
     assert np.min(np.linalg.eigvalsh(res.ekf_cov)) > -1e-12

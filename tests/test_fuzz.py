@@ -27,7 +27,7 @@ from hypothesis import HealthCheck, given, settings  # noqa: E402
 from hypothesis import strategies as st  # noqa: E402
 
 from gridnav import DvlSample, ImuSample  # noqa: E402
-from gridnav.io import LogReadError, load_log, read_bag, write_bag  # noqa: E402
+from gridnav.io import LogReadError, load_log, write_bag  # noqa: E402
 from gridnav.io.bag_salvage import scan_bag  # noqa: E402
 from gridnav.pipeline import EstimatorConfig, StreamingEstimator, run_log  # noqa: E402
 from gridnav.sim import load_scenario, simulate  # noqa: E402

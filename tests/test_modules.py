@@ -7,7 +7,6 @@ import math
 import numpy as np
 import pytest
 
-import gridnav
 from gridnav import GridModules, analysis as ga
 from gridnav.pipeline import EstimatorConfig, StreamingEstimator, run_log
 from gridnav.sim import load_scenario, simulate

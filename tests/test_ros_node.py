@@ -779,7 +779,8 @@ def _play_session(graph: RosGraph, bag: Path, expected: dict, sim_time: bool) ->
     # TF from the EKF of the twist node, one transform per output.
     tfs = [r["msg"]["transforms"][0] for r in records if r["topic"] == "/tf"]
     res = expected["/dvl/twist"][0]
-    assert len(tfs) == len(res.t) and {(t["header"]["frame_id"], t["child_frame_id"]) for t in tfs} == {("odom", "base_link")}
+    assert len(tfs) == len(res.t)
+    assert {(t["header"]["frame_id"], t["child_frame_id"]) for t in tfs} == {("odom", "base_link")}
     last = tfs[-1]["transform"]["translation"]
     assert abs(last["x"] - res.ekf_xy[-1, 0]) <= 1e-6 and abs(last["y"] - res.ekf_xy[-1, 1]) <= 1e-6
     if not sim_time:
@@ -878,7 +879,8 @@ def test_estimator_status_stays_warn_while_outputs_wait_for_heading(ros_graph):
     g.wait_until(lambda: "/gridnav" in g.subscribers("/imu/data") and "/gridnav" in g.subscribers("/dvl/twist"),
                  30.0, "the node's subscriptions")
     out, ready = g.dir / "record.jsonl", g.dir / "record.ready"
-    g.start("recorder", [sys.executable, RECORDER, "--out", out, "--ready", ready, "/gridnav/grid/odom", "/diagnostics"])
+    g.start("recorder", [sys.executable, RECORDER, "--out", out, "--ready", ready, "/gridnav/grid/odom",
+                         "/diagnostics"])
     g.wait_until(ready.exists, 30.0, "the recorder's connections")
     imu = g.start("imu_pub", IMU_PUB)
     g.start("dvl_pub", DVL_PUB)
@@ -890,7 +892,8 @@ def test_estimator_status_stays_warn_while_outputs_wait_for_heading(ros_graph):
     def outputs(since=0.0):
         return [r for r in _records(out) if r["topic"] == "/gridnav/grid/odom" and r["receive_wall_s"] > since]
 
-    g.wait_until(lambda: len(outputs()) >= 3 and any(lv == 0 and text == "estimating" for _, lv, text, _ in estimator()),
+    g.wait_until(lambda: len(outputs()) >= 3
+                 and any(lv == 0 and text == "estimating" for _, lv, text, _ in estimator()),
                  30.0, "outputs and an OK estimator status")
     _stop(imu)
     stopped = time.time()

@@ -31,7 +31,8 @@ def test_write_and_read_back(tmp_path):
     assert left_out == 1
     lines = Path(path).read_text().splitlines()
     assert lines[:2] == ["# two", "# lines"] and len(lines) == 6
-    assert lines[2] == "0.000000000 1.000000000 2.000000000 -0.500000000 0.000000000000 0.000000000000 0.000000000000 1.000000000000"
+    assert lines[2] == ("0.000000000 1.000000000 2.000000000 -0.500000000 "
+                        "0.000000000000 0.000000000000 0.000000000000 1.000000000000")
     tt, pp, qq = read_tum(path)
     keep = [0, 2, 3, 4]
     np.testing.assert_allclose(tt, t[keep], rtol=0, atol=5e-7)     # ns in the file; a double at 1.7e9 s

@@ -16,7 +16,10 @@ BumpDecoder::BumpDecoder(const SheetGeometry& sheet, int xmajor_stride)
     throw std::invalid_argument("xmajor_stride must be 0 or >= ny = " + std::to_string(ny_) + ", got " +
                                 std::to_string(xmajor_stride));
   const int n = sheet.size();
-  cos1_.resize(n); sin1_.resize(n); cos2_.resize(n); sin2_.resize(n);
+  cos1_.resize(n);
+  sin1_.resize(n);
+  cos2_.resize(n);
+  sin2_.resize(n);
   for (int l = 0; l < n; ++l) {
     const Eigen::Vector2d s = SheetGeometry::to_lattice(sheet.cell_positions().row(l).transpose());
     cos1_[l] = std::cos(2.0 * kPi * s.x());
@@ -86,8 +89,14 @@ int BumpDecoder::bump_count(const Eigen::Ref<const Eigen::VectorXd>& a, double t
         for (int dx = -1; dx <= 1; ++dx) {
           int jx = ix + dx, jy = iy + dy;
           // Crossing the top or bottom edge moves half the sheet sideways (a2 = (nx/2, ny) cells).
-          if (jy >= ny_) { jy -= ny_; jx -= nx_ / 2; }
-          if (jy < 0) { jy += ny_; jx += nx_ / 2; }
+          if (jy >= ny_) {
+            jy -= ny_;
+            jx -= nx_ / 2;
+          }
+          if (jy < 0) {
+            jy += ny_;
+            jx += nx_ / 2;
+          }
           jx = ((jx % nx_) + nx_) % nx_;
           const int m = jy * nx_ + jx;
           if (label[m] < 0 && a[m] > cut) {

@@ -35,8 +35,8 @@ std::invalid_argument bad(const char* where, const std::string& what) {
 // Checks that m is a finite, symmetric positive semidefinite covariance and returns it
 // symmetrised. `name` is the argument as the caller knows it.
 template <int N>
-Eigen::Matrix<double, N, N> checked_covariance(const Eigen::Matrix<double, N, N>& m,
-                                               const char* where, const char* name) {
+Eigen::Matrix<double, N, N> checked_covariance(const Eigen::Matrix<double, N, N>& m, const char* where,
+                                               const char* name) {
   if (!m.allFinite()) {
     throw bad(where, std::string(name) + " must be finite, got " + fmt(m, kExactDigits));
   }
@@ -54,12 +54,10 @@ Eigen::Matrix<double, N, N> checked_covariance(const Eigen::Matrix<double, N, N>
   // PSD up to rounding <=> sym + tol * max_diag * I admits a Cholesky factorisation (for a PSD
   // matrix the largest eigenvalue is at most N * max_diag, so the tolerance is relative).
   const double max_diag = sym.diagonal().maxCoeff();
-  const bool psd =
-      max_diag > 0.0
-          ? Eigen::LLT<Eigen::Matrix<double, N, N>>(
-                sym + (kPsdTolerance * max_diag) * Eigen::Matrix<double, N, N>::Identity())
-                    .info() == Eigen::Success
-          : sym.isZero(0.0);  // zero diagonal: PSD only if all zero
+  const bool psd = max_diag > 0.0 ? Eigen::LLT<Eigen::Matrix<double, N, N>>(
+                                        sym + (kPsdTolerance * max_diag) * Eigen::Matrix<double, N, N>::Identity())
+                                            .info() == Eigen::Success
+                                  : sym.isZero(0.0);  // zero diagonal: PSD only if all zero
   if (!psd) {
     throw bad(where, std::string(name) + " must be positive semidefinite, got " + fmt(m, kExactDigits));
   }
@@ -68,8 +66,8 @@ Eigen::Matrix<double, N, N> checked_covariance(const Eigen::Matrix<double, N, N>
 
 void check_variance(double var, const char* where, const char* name, const char* units) {
   if (!std::isfinite(var) || var < 0.0) {
-    throw bad(where, std::string(name) + " must be a finite variance >= 0 (" + units + "), got " +
-                         fmt(var, kExactDigits));
+    throw bad(where,
+              std::string(name) + " must be a finite variance >= 0 (" + units + "), got " + fmt(var, kExactDigits));
   }
 }
 
@@ -89,11 +87,16 @@ std::size_t kind_index(EkfMeasurementKind kind) {
 
 const char* kind_name(int k) {
   switch (k) {
-    case 0: return "dvl";
-    case 1: return "yaw";
-    case 2: return "yaw_rate";
-    case 3: return "position";
-    default: return "?";
+    case 0:
+      return "dvl";
+    case 1:
+      return "yaw";
+    case 2:
+      return "yaw_rate";
+    case 3:
+      return "position";
+    default:
+      return "?";
   }
 }
 
@@ -129,9 +132,7 @@ Matrix6d EkfParams::default_process_noise_covariance() {
   return d.asDiagonal();
 }
 
-Matrix6d EkfParams::default_initial_estimate_covariance() {
-  return Matrix6d::Identity() * 1e-9;
-}
+Matrix6d EkfParams::default_initial_estimate_covariance() { return Matrix6d::Identity() * 1e-9; }
 
 EkfParams::EkfParams()
     : process_noise_covariance(default_process_noise_covariance()),
@@ -193,22 +194,22 @@ void Ekf::predict_into(double dt, const Matrix6d& Q, Vector6d& x, Matrix6d& P) {
   // F P F^T with F = I plus the entries of rows x, y and yaw (see transition_jacobian): row
   // operations give A = F P, column operations A F^T; a tenth of the dense product's work.
   Matrix6d A = P;
-  A.row(kEkfX) += F(kEkfX, kEkfYaw) * P.row(kEkfYaw) + F(kEkfX, kEkfVx) * P.row(kEkfVx) +
-                  F(kEkfX, kEkfVy) * P.row(kEkfVy);
-  A.row(kEkfY) += F(kEkfY, kEkfYaw) * P.row(kEkfYaw) + F(kEkfY, kEkfVx) * P.row(kEkfVx) +
-                  F(kEkfY, kEkfVy) * P.row(kEkfVy);
+  A.row(kEkfX) +=
+      F(kEkfX, kEkfYaw) * P.row(kEkfYaw) + F(kEkfX, kEkfVx) * P.row(kEkfVx) + F(kEkfX, kEkfVy) * P.row(kEkfVy);
+  A.row(kEkfY) +=
+      F(kEkfY, kEkfYaw) * P.row(kEkfYaw) + F(kEkfY, kEkfVx) * P.row(kEkfVx) + F(kEkfY, kEkfVy) * P.row(kEkfVy);
   A.row(kEkfYaw) += F(kEkfYaw, kEkfVyaw) * P.row(kEkfVyaw);
   Matrix6d P_new = A;
-  P_new.col(kEkfX) += F(kEkfX, kEkfYaw) * A.col(kEkfYaw) + F(kEkfX, kEkfVx) * A.col(kEkfVx) +
-                      F(kEkfX, kEkfVy) * A.col(kEkfVy);
-  P_new.col(kEkfY) += F(kEkfY, kEkfYaw) * A.col(kEkfYaw) + F(kEkfY, kEkfVx) * A.col(kEkfVx) +
-                      F(kEkfY, kEkfVy) * A.col(kEkfVy);
+  P_new.col(kEkfX) +=
+      F(kEkfX, kEkfYaw) * A.col(kEkfYaw) + F(kEkfX, kEkfVx) * A.col(kEkfVx) + F(kEkfX, kEkfVy) * A.col(kEkfVy);
+  P_new.col(kEkfY) +=
+      F(kEkfY, kEkfYaw) * A.col(kEkfYaw) + F(kEkfY, kEkfVx) * A.col(kEkfVx) + F(kEkfY, kEkfVy) * A.col(kEkfVy);
   P_new.col(kEkfYaw) += F(kEkfYaw, kEkfVyaw) * A.col(kEkfVyaw);
   P_new.noalias() += dt * Q;
   P_new = 0.5 * (P_new + P_new.transpose()).eval();
   if (!x_new.allFinite() || !P_new.allFinite()) {
-    throw std::runtime_error("Ekf: prediction over dt = " + fmt(dt, kExactDigits) +
-                             " s overflows (state " + fmt(x.transpose(), kExactDigits) + ")");
+    throw std::runtime_error("Ekf: prediction over dt = " + fmt(dt, kExactDigits) + " s overflows (state " +
+                             fmt(x.transpose(), kExactDigits) + ")");
   }
   x = x_new;
   P = P_new;
@@ -222,8 +223,7 @@ Ekf::Ekf(const EkfParams& params) : params_(params) {
   params_.process_noise_covariance =
       0.5 * (params_.process_noise_covariance + params_.process_noise_covariance.transpose()).eval();
   params_.initial_estimate_covariance =
-      0.5 * (params_.initial_estimate_covariance + params_.initial_estimate_covariance.transpose())
-                .eval();
+      0.5 * (params_.initial_estimate_covariance + params_.initial_estimate_covariance.transpose()).eval();
   if (params_.initial_state) (*params_.initial_state)(kEkfYaw) = wrap_angle((*params_.initial_state)(kEkfYaw));
   clear();
 }
@@ -254,16 +254,14 @@ void Ekf::reset(double t, const Vector6d& x0) {
 void Ekf::check_time(const char* where, double t) const {
   if (!std::isfinite(t)) throw bad(where, "t must be finite (s), got " + fmt(t, kExactDigits));
   if (initialized_ && t < t_) {
-    throw bad(where, "t = " + fmt(t, kExactDigits) + " s is earlier than the filter time " +
-                         fmt(t_, kExactDigits) +
+    throw bad(where, "t = " + fmt(t, kExactDigits) + " s is earlier than the filter time " + fmt(t_, kExactDigits) +
                          " s; measurements must be given in time order (equal times are allowed)");
   }
 }
 
 void Ekf::predict(double t) {
   if (!initialized_) {
-    throw std::logic_error(
-        "predict: the filter is not initialised; call reset(t, state) or give it a measurement");
+    throw std::logic_error("predict: the filter is not initialised; call reset(t, state) or give it a measurement");
   }
   check_time("predict", t);
   predict_into(t - t_, params_.process_noise_covariance, x_, P_);
@@ -293,9 +291,8 @@ void Ekf::restart_motion(double t, double yaw, double yaw_var, const Eigen::Matr
 
 template <int M>
 bool Ekf::apply_update(const char* where, double t, const std::array<int, M>& indices,
-                         const Eigen::Matrix<double, M, 1>& z,
-                         const Eigen::Matrix<double, M, M>& R_in, double threshold,
-                         EkfMeasurementKind kind) {
+                       const Eigen::Matrix<double, M, 1>& z, const Eigen::Matrix<double, M, M>& R_in, double threshold,
+                       EkfMeasurementKind kind) {
   using VecM = Eigen::Matrix<double, M, 1>;
   using MatM = Eigen::Matrix<double, M, M>;
   const std::size_t k = kind_index(kind);
@@ -340,8 +337,7 @@ bool Ekf::apply_update(const char* where, double t, const std::array<int, M>& in
   const Eigen::LLT<MatM> llt(S);
   if (llt.info() != Eigen::Success || !S.allFinite()) {
     throw std::runtime_error(std::string(where) +
-                             ": innovation covariance H P H^T + R is not positive definite: " +
-                             fmt(S, kExactDigits));
+                             ": innovation covariance H P H^T + R is not positive definite: " + fmt(S, kExactDigits));
   }
   // S is 1 x 1 or 2 x 2: its closed-form inverse is exact enough once the factorization has shown
   // it positive definite, and far cheaper than the general triangular solves.
@@ -379,13 +375,11 @@ bool Ekf::apply_update(const char* where, double t, const std::array<int, M>& in
   return accepted;
 }
 
-bool Ekf::update_body_velocity(double t, const Eigen::Vector2d& v_body,
-                                 const Eigen::Matrix2d& cov) {
+bool Ekf::update_body_velocity(double t, const Eigen::Vector2d& v_body, const Eigen::Matrix2d& cov) {
   constexpr const char* where = "update_body_velocity";
   check_time(where, t);
   if (!v_body.allFinite()) {
-    throw bad(where,
-              "v_body must be finite (m/s, body FLU), got " + fmt(v_body.transpose(), kExactDigits));
+    throw bad(where, "v_body must be finite (m/s, body FLU), got " + fmt(v_body.transpose(), kExactDigits));
   }
   const Eigen::Matrix2d R = checked_covariance<2>(cov, where, "cov");
   return apply_update<2>(where, t, {kEkfVx, kEkfVy}, v_body, R, params_.dvl_rejection_threshold,
@@ -400,8 +394,7 @@ bool Ekf::update_yaw(double t, double yaw, double var) {
   }
   check_variance(var, where, "var", "rad^2");
   return apply_update<1>(where, t, {kEkfYaw}, Eigen::Matrix<double, 1, 1>(wrap_angle(yaw)),
-                         Eigen::Matrix<double, 1, 1>(var), params_.yaw_rejection_threshold,
-                         EkfMeasurementKind::kYaw);
+                         Eigen::Matrix<double, 1, 1>(var), params_.yaw_rejection_threshold, EkfMeasurementKind::kYaw);
 }
 
 bool Ekf::update_yaw_rate(double t, double rate, double var) {
@@ -411,9 +404,8 @@ bool Ekf::update_yaw_rate(double t, double rate, double var) {
     throw bad(where, "rate must be finite (rad/s), got " + fmt(rate, kExactDigits));
   }
   check_variance(var, where, "var", "(rad/s)^2");
-  return apply_update<1>(where, t, {kEkfVyaw}, Eigen::Matrix<double, 1, 1>(rate),
-                         Eigen::Matrix<double, 1, 1>(var), params_.yaw_rate_rejection_threshold,
-                         EkfMeasurementKind::kYawRate);
+  return apply_update<1>(where, t, {kEkfVyaw}, Eigen::Matrix<double, 1, 1>(rate), Eigen::Matrix<double, 1, 1>(var),
+                         params_.yaw_rate_rejection_threshold, EkfMeasurementKind::kYawRate);
 }
 
 bool Ekf::update_position(double t, const Eigen::Vector2d& xy, const Eigen::Matrix2d& cov) {
@@ -447,11 +439,9 @@ void Ekf::zero_velocity(double velocity_var) {
   }
 }
 
-EkfBatchStates Ekf::run(const Eigen::Ref<const Eigen::VectorXd>& times,
-                          const Eigen::Ref<const EkfBatchKinds>& kinds,
-                          const Eigen::Ref<const EkfBatchValues>& values,
-                          const Eigen::Ref<const EkfBatchVariances>& variances,
-                          EkfBatchCovariances* covariances_out) {
+EkfBatchStates Ekf::run(const Eigen::Ref<const Eigen::VectorXd>& times, const Eigen::Ref<const EkfBatchKinds>& kinds,
+                        const Eigen::Ref<const EkfBatchValues>& values,
+                        const Eigen::Ref<const EkfBatchVariances>& variances, EkfBatchCovariances* covariances_out) {
   const Eigen::Index n = times.size();
   auto rows_must_match = [n](const char* name, Eigen::Index rows) {
     if (rows != n) {
@@ -476,8 +466,12 @@ EkfBatchStates Ekf::run(const Eigen::Ref<const Eigen::VectorXd>& times,
           work.update_body_velocity(times(i), values.row(i).transpose(), cov);
           break;
         }
-        case 1: work.update_yaw(times(i), values(i, 0), variances(i, 0)); break;
-        case 2: work.update_yaw_rate(times(i), values(i, 0), variances(i, 0)); break;
+        case 1:
+          work.update_yaw(times(i), values(i, 0), variances(i, 0));
+          break;
+        case 2:
+          work.update_yaw_rate(times(i), values(i, 0), variances(i, 0));
+          break;
         case 3: {
           Eigen::Matrix2d cov;
           cov << variances(i, 0), variances(i, 1), variances(i, 1), variances(i, 2);
@@ -489,29 +483,22 @@ EkfBatchStates Ekf::run(const Eigen::Ref<const Eigen::VectorXd>& times,
                                       " is not one of 0 (dvl), 1 (yaw), 2 (yaw_rate), 3 (position)");
       }
     } catch (const std::invalid_argument& e) {
-      throw std::invalid_argument("run: row " + std::to_string(i) + " (kind " + kind_name(kind) +
-                                  ", times[" + std::to_string(i) + "] = " + fmt(times(i), kExactDigits) +
-                                  "): " + e.what());
+      throw std::invalid_argument("run: row " + std::to_string(i) + " (kind " + kind_name(kind) + ", times[" +
+                                  std::to_string(i) + "] = " + fmt(times(i), kExactDigits) + "): " + e.what());
     } catch (const std::runtime_error& e) {
-      throw std::runtime_error("run: row " + std::to_string(i) + " (kind " + kind_name(kind) +
-                               "): " + e.what());
+      throw std::runtime_error("run: row " + std::to_string(i) + " (kind " + kind_name(kind) + "): " + e.what());
     }
     states.row(i) = work.x_.transpose();
     if (covariances_out) {
-      Eigen::Map<Eigen::Matrix<double, 6, 6, Eigen::RowMajor>>(covariances_out->row(i).data()) =
-          work.P_;
+      Eigen::Map<Eigen::Matrix<double, 6, 6, Eigen::RowMajor>>(covariances_out->row(i).data()) = work.P_;
     }
   }
   *this = work;
   return states;
 }
 
-std::size_t Ekf::accepted_count(EkfMeasurementKind kind) const {
-  return accepted_[kind_index(kind)];
-}
+std::size_t Ekf::accepted_count(EkfMeasurementKind kind) const { return accepted_[kind_index(kind)]; }
 
-std::size_t Ekf::rejected_count(EkfMeasurementKind kind) const {
-  return rejected_[kind_index(kind)];
-}
+std::size_t Ekf::rejected_count(EkfMeasurementKind kind) const { return rejected_[kind_index(kind)]; }
 
 }  // namespace gridnav

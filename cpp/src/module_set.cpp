@@ -17,7 +17,8 @@ std::vector<ModuleSpec> ModuleSetParams::default_modules(int M, double alpha, do
                                                          double orientation_step, int nx, int ny) {
   if (M < 1) throw std::invalid_argument("modules must be >= 1, got " + std::to_string(M));
   std::vector<ModuleSpec> out;
-  for (int m = 0; m < M; ++m) out.push_back(ModuleSpec{alpha / std::pow(ratio, m), beta + m * orientation_step, nx, ny});
+  for (int m = 0; m < M; ++m)
+    out.push_back(ModuleSpec{alpha / std::pow(ratio, m), beta + m * orientation_step, nx, ny});
   return out;
 }
 
@@ -60,8 +61,7 @@ const ModuleSetParams& validated(const ModuleSetParams& p) {
 }  // namespace
 
 ModuleSet::ModuleSet(const ModuleSetParams& params, const Eigen::Vector2d& position)
-    : params_(validated(params)),
-      decoder_(geometry(params.modules), params.phase_tolerance, params.decode_range_m) {
+    : params_(validated(params)), decoder_(geometry(params.modules), params.phase_tolerance, params.decode_range_m) {
   for (std::size_t m = 0; m < params_.modules.size(); ++m) {
     const ModuleSpec& s = params_.modules[m];
     NetworkParams n = params_.network;

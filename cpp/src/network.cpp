@@ -73,9 +73,7 @@ void NetworkParams::validate() const {
 }
 
 GridCellNetwork::GridCellNetwork(const NetworkParams& params)
-    : params_(params),
-      sheet_((params.validate(), params.nx), params.ny),
-      fft_(params.nx, params.ny) {
+    : params_(params), sheet_((params.validate(), params.nx), params.ny), fft_(params.nx, params.ny) {
   const int n = sheet_.size();
   log_one_minus_tau_ = params_.tau < 1.0 ? std::log1p(-params_.tau) : -std::numeric_limits<double>::infinity();
   log_tau_ = params_.tau > 0.0 ? std::log(params_.tau) : -std::numeric_limits<double>::infinity();
@@ -99,8 +97,8 @@ GridCellNetwork::GridCellNetwork(const NetworkParams& params)
 
 void GridCellNetwork::set_activity(const Eigen::Ref<const Eigen::VectorXd>& A) {
   if (A.size() != sheet_.size())
-    throw std::invalid_argument("A must have N = nx * ny = " + std::to_string(sheet_.size()) +
-                                " elements, got " + std::to_string(A.size()));
+    throw std::invalid_argument("A must have N = nx * ny = " + std::to_string(sheet_.size()) + " elements, got " +
+                                std::to_string(A.size()));
   if (!A.allFinite()) throw std::invalid_argument("A must be finite");
   if ((A.array() < 0.0).any()) throw std::invalid_argument("A must be non-negative");
   // Scale by the largest entry first so that a huge but finite A cannot overflow the sum.
@@ -141,8 +139,10 @@ const double* GridCellNetwork::activity_xmajor(int* stride) const {
 Eigen::VectorXd GridCellNetwork::literal_activity() const {
   const double s = std::exp(log_s_);
   if (!std::isfinite(s) || s == 0.0)
-    throw std::overflow_error("the literal activity exp(log_scale) * a is not representable in double "
-                              "precision (log_scale = " + fmt(log_s_) + "); use activity and log_scale");
+    throw std::overflow_error(
+        "the literal activity exp(log_scale) * a is not representable in double "
+        "precision (log_scale = " +
+        fmt(log_s_) + "); use activity and log_scale");
   return s * activity();
 }
 
@@ -154,8 +154,8 @@ Eigen::MatrixXd GridCellNetwork::weights(const Eigen::Vector2d& u) const {
   for (int i = 0; i < n; ++i) {
     for (int j = 0; j < n; ++j) {
       const Eigen::Vector2d d(c(i, 0) - c(j, 0) + u.x(), c(i, 1) - c(j, 1) + u.y());
-      const double dist = params_.metric == Metric::kExact ? SheetGeometry::distance_exact(d)
-                                                           : SheetGeometry::distance_guanella7(d);
+      const double dist =
+          params_.metric == Metric::kExact ? SheetGeometry::distance_exact(d) : SheetGeometry::distance_guanella7(d);
       W(i, j) = params_.I * std::exp(-dist * dist * inv_s2) - params_.T;
     }
   }
@@ -178,7 +178,10 @@ void GridCellNetwork::build_kernel_tables() {
   // Offset f = (fx, fy) is j - i; the kernel needed is G(c_i - c_j + u), c_i - c_j = -f.
   for (int fx = 0; fx < nx; ++fx) {
     for (int fy = 0; fy < ny; ++fy) {
-      struct Image { double norm; int n1, n2; };
+      struct Image {
+        double norm;
+        int n1, n2;
+      };
       std::vector<Image> images;
       double nearest = std::numeric_limits<double>::infinity();
       for (int n2 = -kImageReach; n2 <= kImageReach; ++n2) {
@@ -295,7 +298,7 @@ void GridCellNetwork::step_fft(const Eigen::Vector2d& u, double& total) {
     for (double& v : ax_) v /= ax_sum_;
     ax_sum_ = 1.0;
   }
-  a_sum_ = 1.0;  // sum(ax_ / ax_sum_), exactly 1 up to rounding
+  a_sum_ = 1.0;     // sum(ax_ / ax_sum_), exactly 1 up to rounding
   a_stale_ = true;  // activity() normalizes and transposes on demand
 }
 
@@ -326,8 +329,8 @@ double GridCellNetwork::add_noise(double* rates, int rows, int row_length, int r
 
 void GridCellNetwork::step(const Eigen::Vector2d& u) {
   if (!u.allFinite() || u.norm() > kMaxShift)
-    throw std::invalid_argument("u must be finite with |u| <= " + fmt(kMaxShift) + " sheet units (one lattice period), got (" +
-                                fmt(u.x()) + ", " + fmt(u.y()) + ")");
+    throw std::invalid_argument("u must be finite with |u| <= " + fmt(kMaxShift) +
+                                " sheet units (one lattice period), got (" + fmt(u.x()) + ", " + fmt(u.y()) + ")");
   double total = 0.0;
   if (params_.method == Method::kDense) {
     const Eigen::VectorXd B = weights(u).transpose() * a_;
@@ -353,8 +356,7 @@ void GridCellNetwork::step(const Eigen::Vector2d& u) {
   ++steps_;
 }
 
-void GridCellNetwork::step_many(
-    const Eigen::Ref<const Eigen::Matrix<double, Eigen::Dynamic, 2, Eigen::RowMajor>>& U) {
+void GridCellNetwork::step_many(const Eigen::Ref<const Eigen::Matrix<double, Eigen::Dynamic, 2, Eigen::RowMajor>>& U) {
   // All or nothing: every row is checked before the first step, and a step that fails later
   // (the activity dies out) puts the state back as it was before the call.
   for (Eigen::Index r = 0; r < U.rows(); ++r) {

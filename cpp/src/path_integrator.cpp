@@ -19,11 +19,12 @@ void IntegratorParams::validate() const {
   if (!(std::isfinite(gamma) && gamma >= 0.0))
     throw std::invalid_argument("gamma must be finite and >= 0 (metres per sheet unit; 0 selects 1/alpha), got " +
                                 fmt(gamma));
-  if (settle_steps < 0)
-    throw std::invalid_argument("settle_steps must be >= 0, got " + std::to_string(settle_steps));
+  if (settle_steps < 0) throw std::invalid_argument("settle_steps must be >= 0, got " + std::to_string(settle_steps));
   if (!(std::isfinite(settle_tolerance) && settle_tolerance >= 0.0))
-    throw std::invalid_argument("settle_tolerance must be finite and >= 0 (sheet units per step; 0 settles for "
-                                "exactly settle_steps), got " + fmt(settle_tolerance));
+    throw std::invalid_argument(
+        "settle_tolerance must be finite and >= 0 (sheet units per step; 0 settles for "
+        "exactly settle_steps), got " +
+        fmt(settle_tolerance));
   if (max_settle_steps < settle_steps)
     throw std::invalid_argument("max_settle_steps must be >= settle_steps (" + std::to_string(settle_steps) +
                                 "), got " + std::to_string(max_settle_steps));
@@ -50,10 +51,11 @@ PathIntegrator::PathIntegrator(std::shared_ptr<GridCellNetwork> network, const I
     int quiet = 0;
     while (quiet < kQuietSteps) {
       if (network_->steps() - start >= params_.max_settle_steps)
-        throw std::runtime_error("the network did not settle within max_settle_steps = " +
-                                 std::to_string(params_.max_settle_steps) + " zero-velocity steps (the bump still "
-                                 "moves by more than settle_tolerance = " + fmt(params_.settle_tolerance) +
-                                 " sheet units per step): raise max_settle_steps or settle_tolerance");
+        throw std::runtime_error(
+            "the network did not settle within max_settle_steps = " + std::to_string(params_.max_settle_steps) +
+            " zero-velocity steps (the bump still "
+            "moves by more than settle_tolerance = " +
+            fmt(params_.settle_tolerance) + " sheet units per step): raise max_settle_steps or settle_tolerance");
       network_->step(Eigen::Vector2d::Zero());
       const Eigen::Vector2d q = bump_phase();
       quiet = BumpDecoder::displacement(p, q).norm() < params_.settle_tolerance ? quiet + 1 : 0;
@@ -148,7 +150,8 @@ Eigen::Matrix<double, Eigen::Dynamic, 2, Eigen::RowMajor> PathIntegrator::run(
 }
 
 const Eigen::Vector2d& PathIntegrator::shift(const Eigen::Vector2d& dx) {
-  if (!dx.allFinite()) throw std::invalid_argument("shift: dx must be finite (m), got (" + fmt(dx.x()) + ", " + fmt(dx.y()) + ")");
+  if (!dx.allFinite())
+    throw std::invalid_argument("shift: dx must be finite (m), got (" + fmt(dx.x()) + ", " + fmt(dx.y()) + ")");
   // The sheet displacement the readout maps to dx (gamma R_beta^-1 u = dx), reduced to the lattice.
   const Eigen::Vector2d u = SheetGeometry::nearest_image(R_world_sheet_.inverse() * dx);
   const int substeps = u.norm() > params_.max_shift ? static_cast<int>(std::ceil(u.norm() / params_.max_shift)) : 1;

@@ -140,8 +140,8 @@ PhaseDecode PhaseDecoder::decode_near(const std::vector<Eigen::Vector2d>& deltas
     throw std::invalid_argument("decode_near: " + std::to_string(deltas.size()) + " phases for " +
                                 std::to_string(modules_.size()) + " modules");
   // From the hint, snapped onto the coarsest module first.
-  const Eigen::Vector2d r0 = SheetGeometry::nearest_image(modules_[0].sheet_from_world * hint -
-                                                          deltas[static_cast<std::size_t>(order_[0])]);
+  const Eigen::Vector2d r0 =
+      SheetGeometry::nearest_image(modules_[0].sheet_from_world * hint - deltas[static_cast<std::size_t>(order_[0])]);
   const Eigen::Vector2d d = refine(deltas, hint - world_from_sheet_[0] * r0);
   PhaseDecode near;
   near.displacement = d;

@@ -9,8 +9,10 @@ namespace gridnav {
 
 SheetGeometry::SheetGeometry(int nx, int ny) : nx_(nx), ny_(ny) {
   if (nx < 4 || nx % 2 != 0) {
-    throw std::invalid_argument("nx must be an even integer >= 4 (the twisted torus maps cells onto "
-                                "cells only for even nx), got " + std::to_string(nx));
+    throw std::invalid_argument(
+        "nx must be an even integer >= 4 (the twisted torus maps cells onto "
+        "cells only for even nx), got " +
+        std::to_string(nx));
   }
   if (ny < 4) {
     throw std::invalid_argument("ny must be an integer >= 4, got " + std::to_string(ny));
@@ -59,9 +61,8 @@ Eigen::Vector2d SheetGeometry::nearest_image(const Eigen::Vector2d& d) {
 double SheetGeometry::distance_exact(const Eigen::Vector2d& d) { return nearest_image(d).norm(); }
 
 double SheetGeometry::distance_guanella7(const Eigen::Vector2d& d) {
-  static const double shifts[7][2] = {{0.0, 0.0},         {-0.5, kHalfSqrt3}, {-0.5, -kHalfSqrt3},
-                                      {0.5, kHalfSqrt3},  {0.5, -kHalfSqrt3}, {-1.0, 0.0},
-                                      {1.0, 0.0}};
+  static const double shifts[7][2] = {{0.0, 0.0},         {-0.5, kHalfSqrt3}, {-0.5, -kHalfSqrt3}, {0.5, kHalfSqrt3},
+                                      {0.5, -kHalfSqrt3}, {-1.0, 0.0},        {1.0, 0.0}};
   double best_sq = std::numeric_limits<double>::infinity();
   for (const auto& s : shifts) {
     const double dx = d.x() + s[0];

@@ -13,10 +13,19 @@ namespace {
 
 std::vector<int> factorize(int n) {
   std::vector<int> radices;
-  while (n % 4 == 0) { radices.push_back(4); n /= 4; }
-  while (n % 2 == 0) { radices.push_back(2); n /= 2; }
+  while (n % 4 == 0) {
+    radices.push_back(4);
+    n /= 4;
+  }
+  while (n % 2 == 0) {
+    radices.push_back(2);
+    n /= 2;
+  }
   for (int p = 3; p * p <= n; p += 2) {
-    while (n % p == 0) { radices.push_back(p); n /= p; }
+    while (n % p == 0) {
+      radices.push_back(p);
+      n /= p;
+    }
   }
   if (n > 1) radices.push_back(n);
   // A 2 and a 3 make one radix-6 stage (a twiddle-free 2 x 3 butterfly): one pass fewer.
@@ -101,8 +110,7 @@ void BatchedFft::transform(double* re, double* im, int batch, int sign) const {
     }
 }
 
-TwistedTorusFft::TwistedTorusFft(int nx, int ny)
-    : nx_(nx), ny_(ny), fft_x_(nx), fft_y_(ny) {
+TwistedTorusFft::TwistedTorusFft(int nx, int ny) : nx_(nx), ny_(ny), fft_x_(nx), fft_y_(ny) {
   if (nx < 2 || nx % 2 != 0) throw std::invalid_argument("nx must be even, got " + std::to_string(nx));
   if (ny < 1) throw std::invalid_argument("ny must be >= 1, got " + std::to_string(ny));
   x_row_stride_ = round_up(nx, kLanes);
@@ -142,8 +150,7 @@ TwistedTorusFft::TwistedTorusFft(int nx, int ny)
   for (AlignedVector* w : {&w0_re_, &w0_im_, &w1_re_, &w1_im_}) w->assign(buffer_size_, 0.0);
 }
 
-void TwistedTorusFft::forward_padded(const double* in_re, const double* in_im, double* out_re,
-                                     double* out_im) const {
+void TwistedTorusFft::forward_padded(const double* in_re, const double* in_im, double* out_re, double* out_im) const {
   const auto& k = detail::kernels();
   // Along x, batched over iy: (kx, iy) at kx * y_row_stride_ + iy.
   fft_x_.transform_padded(in_re, in_im, w0_re_.data(), w0_im_.data(), w1_re_.data(), w1_im_.data(),

@@ -41,15 +41,15 @@ Matrix6d diag6(double a, double b, double c, double d, double e, double f) {
 double angle_diff(double a, double b) { return Ekf::wrap_angle(a - b); }
 
 // Expects `statement` to throw std::invalid_argument whose message contains `needle`.
-#define EXPECT_INVALID_ARGUMENT(statement, needle)                                        \
-  do {                                                                                    \
-    try {                                                                                 \
-      statement;                                                                          \
-      ADD_FAILURE() << "no exception from " #statement;                                   \
-    } catch (const std::invalid_argument& e) {                                            \
-      EXPECT_NE(std::string(e.what()).find(needle), std::string::npos)                    \
-          << "message '" << e.what() << "' does not mention '" << needle << "'";          \
-    }                                                                                     \
+#define EXPECT_INVALID_ARGUMENT(statement, needle)                               \
+  do {                                                                           \
+    try {                                                                        \
+      statement;                                                                 \
+      ADD_FAILURE() << "no exception from " #statement;                          \
+    } catch (const std::invalid_argument& e) {                                   \
+      EXPECT_NE(std::string(e.what()).find(needle), std::string::npos)           \
+          << "message '" << e.what() << "' does not mention '" << needle << "'"; \
+    }                                                                            \
   } while (0)
 
 // ---------------------------------------------------------------------------------------------
@@ -87,7 +87,7 @@ TEST(EkfWrap, MapsOntoHalfOpenInterval) {
 // integral of c and rho = (w dt / 2) / sin(w dt / 2) * e^{-i w dt / 2}. Hence
 // |euler - exact| = |I(t)| |rho - 1| <= (2 |u + i v| / w) |rho - 1|  (about V dt = 2 cm here).
 TEST(EkfCircle, NoiseFreePositionEqualsIntegratedTruth) {
-  const double u = 1.0, v = 0.2, w = 0.1;     // m/s, m/s, rad/s
+  const double u = 1.0, v = 0.2, w = 0.1;        // m/s, m/s, rad/s
   const double x0 = 3.0, y0 = -2.0, yaw0 = 2.5;  // yaw crosses +-pi at t = 6.4 s and again later
   const double dt = 0.02;
   const int steps = 6000;  // 120 s, almost two turns
@@ -173,7 +173,7 @@ TEST(EkfYawWrap, InnovationAcrossPiTakesTheShortWay) {
   ekf.reset(0.0, state(0, 0, 3.0, 0, 0, 0));
   // Measurement -3.0 is 2 pi - 6 = 0.283 rad counter-clockwise of 3.0, not 6 rad clockwise.
   ASSERT_TRUE(ekf.update_yaw(0.0, -3.0, 0.0025));
-  const double gain = 0.01 / (0.01 + 0.0025);                // 0.8
+  const double gain = 0.01 / (0.01 + 0.0025);                      // 0.8
   const double expected = 3.0 + gain * (2 * kPi - 6.0) - 2 * kPi;  // 3.2265 wrapped = -3.0566
   EXPECT_NEAR(ekf.state()(gridnav::kEkfYaw), expected, 1e-12);
   EXPECT_NEAR(ekf.state()(gridnav::kEkfYaw), -3.05664, 1e-5);
@@ -214,8 +214,9 @@ TEST(EkfJacobian, MatchesCentralFiniteDifferences) {
         d(gridnav::kEkfYaw) = angle_diff(Ekf::transition(xp, dt)(2), Ekf::transition(xm, dt)(2));
         numeric.col(j) = d / (2 * h);
       }
-      ASSERT_LT((F - numeric).cwiseAbs().maxCoeff(), 1e-8) << "trial " << trial << " dt " << dt
-                                                           << "\nF\n" << F << "\nnumeric\n" << numeric;
+      ASSERT_LT((F - numeric).cwiseAbs().maxCoeff(), 1e-8) << "trial " << trial << " dt " << dt << "\nF\n"
+                                                           << F << "\nnumeric\n"
+                                                           << numeric;
     }
   }
 }
@@ -359,8 +360,9 @@ TEST(EkfRejects, MessagesPrintTimesThatReadBackExactly) {
   ASSERT_LT(t1, t0);
   Ekf ekf;
   ekf.reset(t0, state(0, 0, 0, 0, 0, 0));
-  EXPECT_INVALID_ARGUMENT(ekf.predict(t1), "t = 0.29999999999999999 s is earlier than the filter time "
-                                           "0.30000000000000004 s");
+  EXPECT_INVALID_ARGUMENT(ekf.predict(t1),
+                          "t = 0.29999999999999999 s is earlier than the filter time "
+                          "0.30000000000000004 s");
   EXPECT_INVALID_ARGUMENT(ekf.update_yaw(11, kNaN, 1e-4), "got nan");
   EXPECT_INVALID_ARGUMENT(ekf.update_yaw(11, 0.1, -1e-4), "got -0.0001");
   EXPECT_INVALID_ARGUMENT(ekf.reset(11, state(0.1, kNaN, 0, 0, 0, 0)),
@@ -540,8 +542,12 @@ TEST(EkfBatch, RunEqualsStepByStepCalls) {
         steps.update_body_velocity(b.times(i), b.values.row(i).transpose(), c);
         break;
       }
-      case 1: steps.update_yaw(b.times(i), b.values(i, 0), b.variances(i, 0)); break;
-      default: steps.update_yaw_rate(b.times(i), b.values(i, 0), b.variances(i, 0)); break;
+      case 1:
+        steps.update_yaw(b.times(i), b.values(i, 0), b.variances(i, 0));
+        break;
+      default:
+        steps.update_yaw_rate(b.times(i), b.values(i, 0), b.variances(i, 0));
+        break;
     }
     ASSERT_EQ(Vector6d(out.row(i).transpose()), steps.state()) << "row " << i;
     const Eigen::Map<const Eigen::Matrix<double, 6, 6, Eigen::RowMajor>> Pi(covs.row(i).data());
@@ -564,18 +570,16 @@ TEST(EkfBatch, BadRowThrowsNamingRowAndLeavesFilterUnchanged) {
   ekf.run(b.times.head(10), b.kinds.head(10), b.values.topRows(10), b.variances.topRows(10));
   const Snapshot before = snap(ekf);
   b.variances(30, 0) = -1.0;  // row 30 is a dvl row
-  EXPECT_INVALID_ARGUMENT(ekf.run(b.times.tail(40), b.kinds.tail(40), b.values.bottomRows(40),
-                                  b.variances.bottomRows(40)),
-                          "run: row 20 (kind dvl");
+  EXPECT_INVALID_ARGUMENT(
+      ekf.run(b.times.tail(40), b.kinds.tail(40), b.values.bottomRows(40), b.variances.bottomRows(40)),
+      "run: row 20 (kind dvl");
   expect_unchanged(ekf, before);
   b = make_batch(50);
   b.kinds(12) = 4;
-  EXPECT_INVALID_ARGUMENT(ekf.run(b.times.tail(40), b.kinds.tail(40), b.values.bottomRows(40),
-                                  b.variances.bottomRows(40)),
-                          "kinds[2] = 4");
+  EXPECT_INVALID_ARGUMENT(
+      ekf.run(b.times.tail(40), b.kinds.tail(40), b.values.bottomRows(40), b.variances.bottomRows(40)), "kinds[2] = 4");
   b = make_batch(50);
-  EXPECT_INVALID_ARGUMENT(ekf.run(b.times.head(5), b.kinds.head(5), b.values.topRows(5),
-                                  b.variances.topRows(5)),
+  EXPECT_INVALID_ARGUMENT(ekf.run(b.times.head(5), b.kinds.head(5), b.values.topRows(5), b.variances.topRows(5)),
                           "earlier than the filter time");
   EXPECT_INVALID_ARGUMENT(ekf.run(b.times, b.kinds.head(5), b.values, b.variances), "kinds has 5 rows");
   expect_unchanged(ekf, before);

@@ -96,8 +96,7 @@ TEST(EkfStructured, UpdatesEqualTheDenseJosephForm) {
       ASSERT_TRUE(ekf.update_yaw_rate(2.0, 0.05, 1e-4));
       Vector6d x = x0;
       Matrix6d P = params.initial_estimate_covariance;
-      dense_update<1>(x, P, {gridnav::kEkfVyaw}, Eigen::Matrix<double, 1, 1>(0.05),
-                      Eigen::Matrix<double, 1, 1>(1e-4));
+      dense_update<1>(x, P, {gridnav::kEkfVyaw}, Eigen::Matrix<double, 1, 1>(0.05), Eigen::Matrix<double, 1, 1>(1e-4));
       EXPECT_LT((ekf.state() - x).cwiseAbs().maxCoeff(), 1e-13) << trial;
       EXPECT_LT(relative_error(ekf.covariance(), P), 1e-12) << trial;
     }

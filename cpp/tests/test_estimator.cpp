@@ -131,7 +131,9 @@ TEST(DvlQueue, KeepsStampOrderAndRefusesWhatIsTooLate) {
 
 // -------------------------------------------------------------------------- VelocityIntegrator
 
-BodyVelocity body(double u, double v = 0.0) { return BodyVelocity{Eigen::Vector2d(u, v), Eigen::Matrix2d::Identity() * 1e-4}; }
+BodyVelocity body(double u, double v = 0.0) {
+  return BodyVelocity{Eigen::Vector2d(u, v), Eigen::Matrix2d::Identity() * 1e-4};
+}
 
 TEST(VelocityIntegrator, TrapezoidBetweenTwoHeadings) {
   VelocityIntegrator vi(5.0);
@@ -259,7 +261,7 @@ TEST(DeadReckoningCovariance, AHeldVelocityErrorAddsUpCoherently) {
 TEST(EkfFeed, FeedsHeadingsFromItsStartWithDefaultVariances) {
   const double yaw_std = 0.02, rate_std = 0.01;
   gridnav::EkfFeed feed(gridnav::EkfParams(), yaw_std, rate_std, true, 5.0, 0.5);  // max_gap_s, gap_speed_std
-  EXPECT_TRUE(feed.add_heading(imu(0.5, 0.3)));  // before start: ignored
+  EXPECT_TRUE(feed.add_heading(imu(0.5, 0.3)));                                    // before start: ignored
   EXPECT_FALSE(feed.started());
   feed.start(1.0, Eigen::Vector2d(2.0, 3.0), 0.1);
   ImuSample s = imu(1.2, 0.15);
@@ -317,8 +319,10 @@ std::vector<EstimateOutput> feed_in_stamp_order(StreamingEstimator& est, const R
                    [](const Arrival& a, const Arrival& b) { return a.at < b.at || (a.at == b.at && a.kind < b.kind); });
   std::vector<EstimateOutput> out;
   for (const Arrival& a : arrivals) {
-    if (a.kind == 1) est.add_imu(r.imu[a.i]);
-    else est.add_dvl(r.dvl[a.i]);
+    if (a.kind == 1)
+      est.add_imu(r.imu[a.i]);
+    else
+      est.add_dvl(r.dvl[a.i]);
     for (auto& o : est.poll()) out.push_back(o);
   }
   for (auto& o : est.flush()) out.push_back(o);

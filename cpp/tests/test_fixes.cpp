@@ -2,8 +2,8 @@
 // grid-Kalman fusion, attitude, the vertical channel, and late fixes re-run to their time.
 #include <gtest/gtest.h>
 
-#include <cmath>
 #include <algorithm>
+#include <cmath>
 #include <map>
 #include <random>
 #include <vector>
@@ -30,7 +30,7 @@ TEST(FixGate, AcceptsInsideTheThresholdAndRejectsOutside) {
   FixGate gate(3.0, 5);
   const Eigen::Matrix2d S = Eigen::Matrix2d::Identity() * 2.0;
   EXPECT_EQ(gate.decide(Eigen::Vector2d(2.0, 2.0), S, kR).decision, FixDecision::kAccepted);  // d = 2
-  const auto far = gate.decide(Eigen::Vector2d(5.0, 0.0), S, kR);                           // d = 3.54
+  const auto far = gate.decide(Eigen::Vector2d(5.0, 0.0), S, kR);                             // d = 3.54
   EXPECT_EQ(far.decision, FixDecision::kRejected);
   EXPECT_NEAR(far.mahalanobis, 5.0 / std::sqrt(2.0), 1e-12);
   EXPECT_EQ(gate.consecutive_rejections(), 1);
@@ -59,7 +59,8 @@ TEST(FixGate, RecoversFromARunOfConsistentRejectionsOnly) {
   EXPECT_LE(outliers.consecutive_rejections(), 5);  // only the last run is kept
   // recovery_count 0: never.
   FixGate never(3.717, 0);
-  for (int k = 0; k < 20; ++k) ASSERT_EQ(never.decide(Eigen::Vector2d(20.0, 0.0), S, kR).decision, FixDecision::kRejected);
+  for (int k = 0; k < 20; ++k)
+    ASSERT_EQ(never.decide(Eigen::Vector2d(20.0, 0.0), S, kR).decision, FixDecision::kRejected);
 }
 
 // ---------------------------------------------------------------------------------- place cells
@@ -93,7 +94,7 @@ TEST(PlaceCells, AFixAsUncertainAsTheEstimateMovesItHalfwayAndKeepsOneBump) {
 
 TEST(PlaceCells, ACorrectionOfManyPeriodsMovesTheReadoutUnwrappedAndTheBumpModuloTheLattice) {
   gridnav::IntegratorParams ip;
-  ip.alpha = 2.0;  // 0.5 m grid spacing
+  ip.alpha = 2.0;                                                                   // 0.5 m grid spacing
   gridnav::GridCellEstimate grid(small_sheet(), ip, Eigen::Vector2d::Zero(), 1e6);  // knows nothing
   FixGate gate(1e9, 0);
   const Eigen::Vector2d phase_before = grid.integrator().phase();
@@ -154,25 +155,25 @@ TEST(EkfPosition, UpdateResetAndHold) {
 TEST(Attitude, PitchTakesTheForwardVelocityOutOfTheHorizontal) {
   const double pitch = 10.0 * kPi / 180.0;
   const Eigen::Matrix3d C = Eigen::Matrix3d::Identity() * 1e-4;
-  const auto level = gridnav::to_level_frame(Eigen::Vector3d(1.0, 0.0, 0.0), C, C.topLeftCorner<2, 2>(), 0.0, pitch,
-                                             true);
+  const auto level =
+      gridnav::to_level_frame(Eigen::Vector3d(1.0, 0.0, 0.0), C, C.topLeftCorner<2, 2>(), 0.0, pitch, true);
   EXPECT_TRUE(level.used_attitude);
   EXPECT_NEAR(level.horizontal.x(), std::cos(pitch), 1e-15);  // FLU: positive pitch is nose down
   EXPECT_NEAR(level.vertical, -std::sin(pitch), 1e-15);
   EXPECT_NEAR(level.horizontal_cov(0, 0), 1e-4, 1e-18);  // an isotropic covariance stays isotropic
-  const auto planar = gridnav::to_level_frame(Eigen::Vector3d(1.0, 0.0, 0.0), C, C.topLeftCorner<2, 2>(), 0.0, pitch,
-                                              false);
+  const auto planar =
+      gridnav::to_level_frame(Eigen::Vector3d(1.0, 0.0, 0.0), C, C.topLeftCorner<2, 2>(), 0.0, pitch, false);
   EXPECT_FALSE(planar.used_attitude);
   EXPECT_EQ(planar.horizontal.x(), 1.0);  // the yaw-only mode reads 1 / cos(10 deg) = 1.5 % high
   // Roll moves the body's left axis: a sideways velocity gets a vertical part.
   const double roll = 0.2;
-  const auto rolled = gridnav::to_level_frame(Eigen::Vector3d(0.0, 1.0, 0.0), C, C.topLeftCorner<2, 2>(), roll, 0.0,
-                                              true);
+  const auto rolled =
+      gridnav::to_level_frame(Eigen::Vector3d(0.0, 1.0, 0.0), C, C.topLeftCorner<2, 2>(), roll, 0.0, true);
   EXPECT_NEAR(rolled.horizontal.y(), std::cos(roll), 1e-15);
   EXPECT_NEAR(rolled.vertical, std::sin(roll), 1e-15);
   // Without roll or pitch reported, the body velocity as it is.
-  const auto unknown = gridnav::to_level_frame(Eigen::Vector3d(1.0, 0.0, 0.2), C, C.topLeftCorner<2, 2>(),
-                                               std::nan(""), std::nan(""), true);
+  const auto unknown = gridnav::to_level_frame(Eigen::Vector3d(1.0, 0.0, 0.2), C, C.topLeftCorner<2, 2>(), std::nan(""),
+                                               std::nan(""), true);
   EXPECT_FALSE(unknown.used_attitude);
   EXPECT_EQ(unknown.vertical, 0.2);
 }
@@ -271,9 +272,12 @@ std::map<double, gridnav::EstimateOutput> feed(const Mission& m, double delay, g
                    [](const Event& a, const Event& b) { return a.at < b.at || (a.at == b.at && a.kind < b.kind); });
   std::map<double, gridnav::EstimateOutput> out;
   for (const Event& e : events) {
-    if (e.kind == 0) est.add_imu(m.imu[e.i]);
-    else if (e.kind == 1) est.add_fix(m.fixes[e.i]);
-    else est.add_dvl(m.dvl[e.i]);
+    if (e.kind == 0)
+      est.add_imu(m.imu[e.i]);
+    else if (e.kind == 1)
+      est.add_fix(m.fixes[e.i]);
+    else
+      est.add_dvl(m.dvl[e.i]);
     for (auto& o : est.poll()) out[o.t] = o;
   }
   for (auto& o : est.flush()) out[o.t] = o;
@@ -296,7 +300,7 @@ TEST(Fusion, EstimatesTheHeadingOffsetAndBeatsTheEkf) {
   const double n = static_cast<double>(out.size());
   const double rmse_fusion = std::sqrt(se_fusion / n), rmse_ekf = std::sqrt(se_ekf / n), rmse_dr = std::sqrt(se_dr / n);
   const gridnav::EstimateOutput& last = out.rbegin()->second;
-  EXPECT_NEAR(last.heading_offset * 180.0 / kPi, 8.0, 1.5);   // true heading = IMU yaw + 8 deg
+  EXPECT_NEAR(last.heading_offset * 180.0 / kPi, 8.0, 1.5);  // true heading = IMU yaw + 8 deg
   EXPECT_LT(std::sqrt(last.heading_offset_var) * 180.0 / kPi, 3.0);
   EXPECT_LT(rmse_fusion, 0.7 * rmse_ekf);
   EXPECT_LT(rmse_ekf, rmse_dr);

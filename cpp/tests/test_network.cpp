@@ -24,7 +24,9 @@ NetworkParams params(int nx, int ny, Method method = Method::kFft) {
 }
 }  // namespace
 
-struct FastVsDenseCase { int nx, ny, steps; };
+struct FastVsDenseCase {
+  int nx, ny, steps;
+};
 class FastVsDense : public ::testing::TestWithParam<std::tuple<FastVsDenseCase, std::string>> {
  protected:
   void SetUp() override { set_simd_backend(std::get<1>(GetParam())); }
@@ -51,7 +53,8 @@ TEST_P(FastVsDense, NormalizedActivityAgrees) {
 }
 INSTANTIATE_TEST_SUITE_P(Sizes, FastVsDense,
                          ::testing::Combine(::testing::Values(FastVsDenseCase{16, 16, 500}, FastVsDenseCase{30, 30, 60},
-                                                              FastVsDenseCase{10, 14, 500}, FastVsDenseCase{20, 9, 300}),
+                                                              FastVsDenseCase{10, 14, 500},
+                                                              FastVsDenseCase{20, 9, 300}),
                                             ::testing::ValuesIn(simd_backends())),
                          [](const auto& info) {
                            const FastVsDenseCase c = std::get<0>(info.param);
@@ -60,7 +63,8 @@ INSTANTIATE_TEST_SUITE_P(Sizes, FastVsDense,
 
 TEST(FastVsDenseExactKernel, LargeShiftsUseExactKernelPath) {
   GridCellNetwork fast(params(12, 12)), dense(params(12, 12, Method::kDense));
-  for (const Eigen::Vector2d u : {Eigen::Vector2d(0.2, -0.1), Eigen::Vector2d(-0.45, 0.3), Eigen::Vector2d(0.0, 0.16)}) {
+  for (const Eigen::Vector2d u :
+       {Eigen::Vector2d(0.2, -0.1), Eigen::Vector2d(-0.45, 0.3), Eigen::Vector2d(0.0, 0.16)}) {
     fast.step(u);
     dense.step(u);
     EXPECT_LT((fast.activity() - dense.activity()).cwiseAbs().maxCoeff(), 1e-12);
@@ -81,7 +85,10 @@ TEST(Network, SettlesIntoSingleBumpForSeveralSeeds) {
   }
 }
 
-struct MotionCase { double magnitude; double angle; };
+struct MotionCase {
+  double magnitude;
+  double angle;
+};
 class BumpMotion : public ::testing::TestWithParam<MotionCase> {};
 
 // Activity moved by a whole number of cells (sx, sy) on the twisted torus.
@@ -90,7 +97,10 @@ static Eigen::VectorXd shifted(const Eigen::VectorXd& a, int nx, int ny, int sx,
   for (int iy = 0; iy < ny; ++iy)
     for (int ix = 0; ix < nx; ++ix) {
       int jx = ix + sx, jy = iy + sy;
-      while (jy >= ny) { jy -= ny; jx -= nx / 2; }
+      while (jy >= ny) {
+        jy -= ny;
+        jx -= nx / 2;
+      }
       jx = ((jx % nx) + nx) % nx;
       out[jy * nx + jx] = a[iy * nx + ix];
     }
@@ -127,12 +137,12 @@ TEST_P(BumpMotion, MovesByUPerStep) {
   }
   for (const auto& v : per_start) EXPECT_LT((v - per_start.front()).norm(), 1e-10 * u.norm());
 }
-INSTANTIATE_TEST_SUITE_P(
-    AlongXYDiagonal, BumpMotion,
-    ::testing::Values(MotionCase{0.003, 0.0}, MotionCase{0.01, 0.0}, MotionCase{0.05, 0.0},
-                      MotionCase{0.003, kPi / 2}, MotionCase{0.01, kPi / 2}, MotionCase{0.05, kPi / 2},
-                      MotionCase{0.003, kPi / 4}, MotionCase{0.01, kPi / 4}, MotionCase{0.05, kPi / 4},
-                      MotionCase{0.01, -3 * kPi / 4}));
+INSTANTIATE_TEST_SUITE_P(AlongXYDiagonal, BumpMotion,
+                         ::testing::Values(MotionCase{0.003, 0.0}, MotionCase{0.01, 0.0}, MotionCase{0.05, 0.0},
+                                           MotionCase{0.003, kPi / 2}, MotionCase{0.01, kPi / 2},
+                                           MotionCase{0.05, kPi / 2}, MotionCase{0.003, kPi / 4},
+                                           MotionCase{0.01, kPi / 4}, MotionCase{0.05, kPi / 4},
+                                           MotionCase{0.01, -3 * kPi / 4}));
 
 TEST(Network, MillionRandomStepsStayFinite) {
   GridCellNetwork net{NetworkParams()};
@@ -252,7 +262,10 @@ TEST(Network, KernelMatchesNearestImageGaussian) {
 // The FFT path keeps the activity unnormalized between steps; its accuracy must not depend on
 // the activity's scale (large I, or a total that jumps with a large shift).
 TEST(Network, FastPathAccuracyDoesNotDependOnTheActivityScale) {
-  struct Case { int nx, ny; double I, T, sigma; };
+  struct Case {
+    int nx, ny;
+    double I, T, sigma;
+  };
   for (const std::string& backend : simd_backends()) {
     set_simd_backend(backend);
     for (const Case c : {Case{30, 4, 0.3, 0.0, 0.03}, Case{30, 30, 1e12, 0.0, 0.24}, Case{16, 16, 1e-9, 1e-10, 0.24},
@@ -269,7 +282,8 @@ TEST(Network, FastPathAccuracyDoesNotDependOnTheActivityScale) {
         const Eigen::Vector2d u = k % 3 == 1 ? Eigen::Vector2d(0.3, 0.1) : Eigen::Vector2d(0.01, 0.0);
         fast.step(u);
         dense.step(u);
-        worst = std::max(worst, (fast.activity() - dense.activity()).cwiseAbs().maxCoeff() / dense.activity().maxCoeff());
+        worst =
+            std::max(worst, (fast.activity() - dense.activity()).cwiseAbs().maxCoeff() / dense.activity().maxCoeff());
       }
       EXPECT_LT(worst, 2e-11) << c.nx << "x" << c.ny << " I = " << c.I << " sigma = " << c.sigma << " " << backend;
     }

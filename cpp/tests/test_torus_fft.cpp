@@ -84,21 +84,24 @@ TEST(Simd, BackendsCanBeSelectedAndBadNamesAreRejected) {
   EXPECT_EQ(gridnav::simd_backend(), names.front());
 }
 
-INSTANTIATE_TEST_SUITE_P(Lengths, BatchedFftVsNaive,
-                         ::testing::Combine(::testing::Values(1, 2, 3, 4, 5, 6, 7, 8, 12, 13, 16, 18, 30, 36, 45, 49,
-                                                              60, 64, 77, 128),
-                                            ::testing::ValuesIn(gridnav::simd_backends())),
-                         [](const auto& info) {
-                           return "n" + std::to_string(std::get<0>(info.param)) + "_" + std::get<1>(info.param);
-                         });
+INSTANTIATE_TEST_SUITE_P(
+    Lengths, BatchedFftVsNaive,
+    ::testing::Combine(::testing::Values(1, 2, 3, 4, 5, 6, 7, 8, 12, 13, 16, 18, 30, 36, 45, 49, 60, 64, 77, 128),
+                       ::testing::ValuesIn(gridnav::simd_backends())),
+    [](const auto& info) { return "n" + std::to_string(std::get<0>(info.param)) + "_" + std::get<1>(info.param); });
 
-struct TorusSize { int nx, ny; };
+struct TorusSize {
+  int nx, ny;
+};
 class TwistedConvolution : public ::testing::TestWithParam<std::tuple<TorusSize, std::string>> {};
 
 // Direct convolution over the offset group Z^2 / <(nx, 0), (nx/2, ny)>.
 static int group_add(int nx, int ny, int ax, int ay, int bx, int by) {
   int x = ax + bx, y = ay + by;
-  while (y >= ny) { y -= ny; x -= nx / 2; }
+  while (y >= ny) {
+    y -= ny;
+    x -= nx / 2;
+  }
   x = ((x % nx) + nx) % nx;
   return x * ny + y;  // x-major
 }
@@ -117,8 +120,7 @@ TEST_P(TwistedConvolution, SpectralProductEqualsGroupConvolution) {
   for (int ax = 0; ax < nx; ++ax)
     for (int ay = 0; ay < ny; ++ay)
       for (int bx = 0; bx < nx; ++bx)
-        for (int by = 0; by < ny; ++by)
-          direct[group_add(nx, ny, ax, ay, bx, by)] += f[ax * ny + ay] * h[bx * ny + by];
+        for (int by = 0; by < ny; ++by) direct[group_add(nx, ny, ax, ay, bx, by)] += f[ax * ny + ay] * h[bx * ny + by];
   std::vector<double> fr = f, fi(n, 0.0), hr = h, hi(n, 0.0);
   fft.forward(fr.data(), fi.data());
   fft.forward(hr.data(), hi.data());
@@ -172,8 +174,8 @@ TEST_P(TwistedConvolution, RealInverseEqualsComplexInverseForHermitianSpectra) {
 TEST(TwistedTorusFft, LeftoversInScratchDoNotReachResults) {
   for (const std::string& backend : gridnav::simd_backends()) {
     PerBackend use(backend);
-    for (const auto& [nx, ny] : {TorusSize{8, 5}, TorusSize{30, 7}, TorusSize{30, 9}, TorusSize{10, 6},
-                                 TorusSize{30, 30}, TorusSize{6, 13}}) {
+    for (const auto& [nx, ny] :
+         {TorusSize{8, 5}, TorusSize{30, 7}, TorusSize{30, 9}, TorusSize{10, 6}, TorusSize{30, 30}, TorusSize{6, 13}}) {
       const int n = nx * ny;
       TwistedTorusFft used(nx, ny), fresh(nx, ny);
       std::vector<double> poison_re(n, 1.0), poison_im(n, 0.0);

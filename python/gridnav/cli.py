@@ -137,7 +137,8 @@ def _parse_datum(text):
     try:
         values = [float(p) for p in parts]
     except ValueError:
-        raise ValueError(f"--datum expects LAT,LON[,ALT] in deg, deg, m (e.g. 47.6062,-122.349), got {text!r}") from None
+        raise ValueError(f"--datum expects LAT,LON[,ALT] in deg, deg, m (e.g. 47.6062,-122.349), "
+                         f"got {text!r}") from None
     try:
         return check_datum(values)
     except ValueError as err:
@@ -387,7 +388,8 @@ def cmd_ratemap(args) -> int:
     else:
         n = 4 if args.n_cells is None else args.n_cells
         if not 1 <= n <= size:
-            raise ValueError(f"--n-cells must be in [1, {size}] (the sheet has {config.nx} x {config.ny} cells), got {n}")
+            raise ValueError(f"--n-cells must be in [1, {size}] (the sheet has {config.nx} x {config.ny} cells), "
+                             f"got {n}")
         cells = spread_cells(config.nx, config.ny, n)
     if several:  # the estimator records the cells: its modules are re-anchored, no replay reproduces them
         flat = [m * size + int(c) for m in modules for c in cells]
@@ -453,7 +455,8 @@ def cmd_ratemap(args) -> int:
                                   "orientation_rad": (-cfg.beta) % (math.pi / 3),
                                   "note": "fields form a hexagonal lattice oriented at -beta (mod 60 deg)"}
     out = Path(args.output)
-    title = f"{log.name}: {args.positions} positions, bins {result.maps.bin_size:g} m, smoothing {result.maps.smoothing:g} m"
+    title = (f"{log.name}: {args.positions} positions, bins {result.maps.bin_size:g} m, "
+             f"smoothing {result.maps.smoothing:g} m")
     predicted = own_positions and not args.no_predicted
     if several:
         doc, files = write_module_cell_maps(out, list(zip(results, records)), nx=cfg.nx, title=title, info=info,
@@ -551,7 +554,8 @@ def build_parser() -> argparse.ArgumentParser:
     estimator_options(p)
     p.set_defaults(func=cmd_simulate)
 
-    p = sub.add_parser("replay", help="replay ROS 1 / ROS 2 bags or CSV logs through grid cells, EKF and dead reckoning")
+    p = sub.add_parser("replay",
+                       help="replay ROS 1 / ROS 2 bags or CSV logs through grid cells, EKF and dead reckoning")
     p.add_argument("logs", nargs="+", help="bag files, ROS 2 bags (folders, .db3 or .mcap files), folders of "
                                           "bags, CSV logs or run folders")
     p.add_argument("-o", "--output", required=True)

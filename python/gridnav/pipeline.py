@@ -348,7 +348,8 @@ class RunResult:
     phase_residual: Optional[np.ndarray] = None
 
     def __repr__(self) -> str:
-        return f"RunResult({self.name!r}, {len(self.t)} outputs, stats={ {k: v for k, v in self.stats.items() if k != 'gaps'} })"
+        stats = {k: v for k, v in self.stats.items() if k != "gaps"}
+        return f"RunResult({self.name!r}, {len(self.t)} outputs, stats={stats})"
 
 
 def _chunk_bounds(series: Sequence[np.ndarray], reference: np.ndarray, pieces: int) -> List[List[tuple]]:

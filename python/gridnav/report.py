@@ -130,11 +130,12 @@ def write_report(out_dir, doc: Mapping, artefacts: Sequence = (), notes: Sequenc
 
     Contents: title; "Warnings" (one bullet per warning: results that may be wrong, such as a
     clock jump the reader worked around) and "Failed inputs" (``(input, reason)`` pairs: logs
-    that gave no result), both first so they are not missed; the metrics table (:func:`metrics_markdown_table`) with a legend of its
-    columns; "Figures": each artefact with an image extension embedded as a Markdown image,
-    others listed as links, all with paths relative to `out_dir` (absolute paths are
-    converted; a relative path is taken as relative to `out_dir` if it exists there, else as
-    relative to the current directory if it exists there, else kept as given);
+    that gave no result), both first so they are not missed; the metrics table
+    (:func:`metrics_markdown_table`) with a legend of its columns; "Figures": each artefact
+    with an image extension embedded as a Markdown image, others listed as links, all with
+    paths relative to `out_dir` (absolute paths are converted; a relative path is taken as
+    relative to `out_dir` if it exists there, else as relative to the current directory if it
+    exists there, else kept as given);
     "Notes": one bullet per note.
     """
     out_dir = os.fspath(out_dir)
@@ -151,7 +152,8 @@ def write_report(out_dir, doc: Mapping, artefacts: Sequence = (), notes: Sequenc
              "--fix-period, against which the estimates are compared at the fixes' own times (the "
              "fixes' noise is part of those errors; the notes say which reference a run has); drift "
              "is the final error as a percentage of the distance travelled. Without a reference only "
-             "the distance (dead-reckoning path length) is known. *grid vs DR* is the largest distance between the grid-cell and the "
+             "the distance (dead-reckoning path length) is known. *grid vs DR* is the largest distance "
+             "between the grid-cell and the "
              "dead-reckoning estimates over the run, as a percentage of the distance travelled: "
              f"what the network itself adds to the integrated velocity. \"{MISSING}\" marks a "
              "value that is not defined for that row.", ""]

@@ -175,8 +175,7 @@ class Ekf {
   /// Entries a kind does not use are not read (may be NaN). Returns the state after each row;
   /// fills *covariances_out (if given) with the covariance after each row. On any error
   /// (std::invalid_argument with the row, or std::runtime_error) the filter is unchanged.
-  EkfBatchStates run(const Eigen::Ref<const Eigen::VectorXd>& times,
-                     const Eigen::Ref<const EkfBatchKinds>& kinds,
+  EkfBatchStates run(const Eigen::Ref<const Eigen::VectorXd>& times, const Eigen::Ref<const EkfBatchKinds>& kinds,
                      const Eigen::Ref<const EkfBatchValues>& values,
                      const Eigen::Ref<const EkfBatchVariances>& variances,
                      EkfBatchCovariances* covariances_out = nullptr);
@@ -206,8 +205,8 @@ class Ekf {
   // (and has already been applied). Inputs are validated by the caller.
   template <int M>
   bool apply_update(const char* where, double t, const std::array<int, M>& indices,
-                    const Eigen::Matrix<double, M, 1>& z, const Eigen::Matrix<double, M, M>& R,
-                    double threshold, EkfMeasurementKind kind);
+                    const Eigen::Matrix<double, M, 1>& z, const Eigen::Matrix<double, M, M>& R, double threshold,
+                    EkfMeasurementKind kind);
   void check_time(const char* where, double t) const;
   static void predict_into(double dt, const Matrix6d& Q, Vector6d& x, Matrix6d& P);
 

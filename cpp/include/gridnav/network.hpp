@@ -29,12 +29,12 @@ std::string to_string(Metric metric);
 std::string to_string(Method method);
 
 struct NetworkParams {
-  int nx = 30;           // cells along x (even, >= 4)
-  int ny = 30;           // cells along y (>= 4)
-  double I = 0.3;        // excitation intensity (> 0)
-  double T = 0.05;       // inhibition shift (0 <= T < I)
-  double sigma = 0.24;   // Gaussian width in sheet units (0 < sigma <= 2)
-  double tau = 0.95;     // stabilization strength, [0, 1]; changes only the scale of A
+  int nx = 30;          // cells along x (even, >= 4)
+  int ny = 30;          // cells along y (>= 4)
+  double I = 0.3;       // excitation intensity (> 0)
+  double T = 0.05;      // inhibition shift (0 <= T < I)
+  double sigma = 0.24;  // Gaussian width in sheet units (0 < sigma <= 2)
+  double tau = 0.95;    // stabilization strength, [0, 1]; changes only the scale of A
   Metric metric = Metric::kExact;
   Method method = Method::kFft;
   std::uint64_t seed = 0;  // initial activity generator
@@ -137,18 +137,18 @@ class GridCellNetwork {
   // FFT method, in the padded layouts of TwistedTorusFft (x-major spatial, row stride fft_.y_stride()).
   void step_fft(const Eigen::Vector2d& u, double& total);
   void compute_kernel(const Eigen::Vector2d& u, double gain);  // gain * G into kernel_
-  void sync_xmajor();  // ax_ from a_ after set_activity
+  void sync_xmajor();                                          // ax_ from a_ after set_activity
 
   TwistedTorusFft fft_;
-  AlignedVector ax_;       // relu output of the last step over total_guess_, x-major; a = ax_ / ax_sum_
-  double ax_sum_ = 1.0;    // sum(ax_)
+  AlignedVector ax_;          // relu output of the last step over total_guess_, x-major; a = ax_ / ax_sum_
+  double ax_sum_ = 1.0;       // sum(ax_)
   double total_guess_ = 1.0;  // the last step's total: next step's relu output is divided by it
-  AlignedVector next_x_;   // the next relu output, swapped in only when the step succeeds
-  double a_sum_ = 1.0;     // sum(a) (1 up to rounding)
-  AlignedVector kernel_;   // G(c_i - c_j + u) over offsets, x-major
-  AlignedVector z_re_, z_im_, p_re_, p_im_;  // spectrum (then the row pairs), half product
+  AlignedVector next_x_;      // the next relu output, swapped in only when the step succeeds
+  double a_sum_ = 1.0;        // sum(a) (1 up to rounding)
+  AlignedVector kernel_;      // G(c_i - c_j + u) over offsets, x-major
+  AlignedVector z_re_, z_im_, p_re_, p_im_;    // spectrum (then the row pairs), half product
   AlignedVector pair_mask_re_, pair_mask_im_;  // 1 where row 2r (2r + 1) exists, 0 in the padding
-  Eigen::VectorXd next_;    // scratch for the dense method
+  Eigen::VectorXd next_;                       // scratch for the dense method
   // Kernel tables.  The image d = -f + n1 a1 + n2 a2 of offset f = (fx, fy) has coordinates
   // (kx/nx, sqrt(3)/2 ky/ny) with kx = -fx + n1 nx + n2 nx/2, ky = -fy + n2 ny, so
   //   exp(-|d + u|^2/sigma^2) = exp(-|d|^2/sigma^2) px^kx py^ky exp(-|u|^2/sigma^2)

@@ -12,10 +12,10 @@
 namespace gridnav {
 
 struct IntegratorParams {
-  double alpha = 1.0;        // gain, sheet units per metre (grid spacing 1/alpha m); > 0
-  double beta = 0.0;         // bias angle of the velocity input, rad
-  double gamma = 0.0;        // output scale, metres per sheet unit; 0 means 1/alpha
-  int settle_steps = 300;    // zero-velocity iterations before integrating (at least); >= 0
+  double alpha = 1.0;      // gain, sheet units per metre (grid spacing 1/alpha m); > 0
+  double beta = 0.0;       // bias angle of the velocity input, rad
+  double gamma = 0.0;      // output scale, metres per sheet unit; 0 means 1/alpha
+  int settle_steps = 300;  // zero-velocity iterations before integrating (at least); >= 0
   // After settle_steps, settling goes on until kQuietSteps successive zero-velocity iterations
   // each move the bump by less than settle_tolerance sheet units, so that zero input gives zero
   // motion (the residual of a geometric convergence: below 1e-9 sheet units in total).  0 stops
@@ -23,8 +23,8 @@ struct IntegratorParams {
   // eqs. 38-39.
   double settle_tolerance = 1e-12;
   int max_settle_steps = 50000;  // give up (std::runtime_error) after this many; >= settle_steps
-  double max_shift = 0.1;    // largest bump shift per network iteration, sheet units, (0, 0.25]
-  void validate() const;     // throws std::invalid_argument naming the parameter
+  double max_shift = 0.1;        // largest bump shift per network iteration, sheet units, (0, 0.25]
+  void validate() const;         // throws std::invalid_argument naming the parameter
   double effective_gamma() const { return gamma > 0.0 ? gamma : 1.0 / alpha; }
 };
 

@@ -31,11 +31,11 @@ struct ModuleGeometry {
 struct PhaseDecode {
   Eigen::Vector2d displacement = Eigen::Vector2d::Zero();  ///< d, m, from the anchor position
   Eigen::Vector2d position = Eigen::Vector2d::Zero();      ///< anchor + d, m ENU (ModuleSet fills it)
-  double max_residual = 0.0;     ///< largest |r_m| at d, sheet units (0: perfectly consistent)
-  double sum_squares = 0.0;      ///< sum_m |r_m|^2 at d
-  double runner_up = 0.0;        ///< sum of squares of the best candidate elsewhere (inf: none)
-  int candidates = 0;            ///< candidates evaluated (1: the warm start was enough)
-  bool confident = false;        ///< max_residual below the tolerance
+  double max_residual = 0.0;  ///< largest |r_m| at d, sheet units (0: perfectly consistent)
+  double sum_squares = 0.0;   ///< sum_m |r_m|^2 at d
+  double runner_up = 0.0;     ///< sum of squares of the best candidate elsewhere (inf: none)
+  int candidates = 0;         ///< candidates evaluated (1: the warm start was enough)
+  bool confident = false;     ///< max_residual below the tolerance
 };
 
 class PhaseDecoder {

@@ -32,8 +32,8 @@ class BatchedFft {
   // The fast form: 4 * nvec signals, element k of signal b at k * 4 nvec + b, from src into dst
   // (n * 4 nvec doubles each, plus 8 readable past the end).  scratch (same size) is
   // clobbered; src is only read and must not alias dst or scratch.
-  void transform_padded(const double* src_re, const double* src_im, double* dst_re, double* dst_im,
-                        double* scratch_re, double* scratch_im, int nvec, int sign) const;
+  void transform_padded(const double* src_re, const double* src_im, double* dst_re, double* dst_im, double* scratch_re,
+                        double* scratch_im, int nvec, int sign) const;
 
  private:
   int n_;

@@ -19,8 +19,8 @@ LevelVelocity to_level_frame(const Eigen::Vector3d& v_body, const Eigen::Matrix3
                              const Eigen::Matrix2d& horizontal_cov, double roll, double pitch, bool use_attitude) {
   LevelVelocity out;
   // The vertical variance: as reported, else that of the horizontal axes.
-  const double vz_var = std::isfinite(cov_body(2, 2)) && cov_body(2, 2) > 0.0 ? cov_body(2, 2)
-                                                                              : 0.5 * horizontal_cov.trace();
+  const double vz_var =
+      std::isfinite(cov_body(2, 2)) && cov_body(2, 2) > 0.0 ? cov_body(2, 2) : 0.5 * horizontal_cov.trace();
   const double vz = std::isfinite(v_body.z()) ? v_body.z() : 0.0;
   if (!use_attitude || !std::isfinite(roll) || !std::isfinite(pitch)) {
     out.horizontal = v_body.head<2>();

@@ -24,9 +24,9 @@ void require_non_negative(double value, const char* name, const char* unit) {
 
 ModuleSetParams EstimatorParams::module_set() const {
   ModuleSetParams p;
-  p.modules = modules.empty() ? std::vector<ModuleSpec>{ModuleSpec{integrator.alpha, integrator.beta, network.nx,
-                                                                    network.ny}}
-                              : modules;
+  p.modules = modules.empty()
+                  ? std::vector<ModuleSpec>{ModuleSpec{integrator.alpha, integrator.beta, network.nx, network.ny}}
+                  : modules;
   p.network = network;
   p.integrator = integrator;
   p.phase_tolerance = phase_tolerance;
@@ -84,10 +84,11 @@ void EstimatorParams::validate() const {
   for (const ModuleSpec& m : module_set().modules) finest_alpha = std::max(finest_alpha, m.alpha);
   const double longest_shift = finest_alpha * max_speed_mps * max_gap_s;
   if (longest_shift / integrator.max_shift > PathIntegrator::kMaxSubsteps)
-    throw std::invalid_argument("alpha * max_speed_mps * max_gap_s / max_shift = " +
-                                fmt(longest_shift / integrator.max_shift) + " network sub-steps for the longest "
-                                "interval, more than " + std::to_string(PathIntegrator::kMaxSubsteps) +
-                                ": lower max_gap_s or max_speed_mps, or raise max_shift");
+    throw std::invalid_argument(
+        "alpha * max_speed_mps * max_gap_s / max_shift = " + fmt(longest_shift / integrator.max_shift) +
+        " network sub-steps for the longest "
+        "interval, more than " +
+        std::to_string(PathIntegrator::kMaxSubsteps) + ": lower max_gap_s or max_speed_mps, or raise max_shift");
 }
 
 }  // namespace gridnav

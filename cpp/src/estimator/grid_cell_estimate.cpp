@@ -22,7 +22,9 @@ GridCellEstimate::GridCellEstimate(const NetworkParams& network, const Integrato
 
 GridCellEstimate::GridCellEstimate(const ModuleSetParams& modules, const Eigen::Vector2d& initial_position,
                                    double initial_variance, double process_noise, bool feedback)
-    : modules_(modules, initial_position), decoded_(initial_position), feedback_(feedback),
+    : modules_(modules, initial_position),
+      decoded_(initial_position),
+      feedback_(feedback),
       process_noise_(process_noise) {
   if (initial_variance > 0.0) cov_.add_unknown_motion(initial_variance);
 }

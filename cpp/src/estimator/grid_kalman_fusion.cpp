@@ -52,8 +52,8 @@ void GridKalmanFusion::apply(const VelocityInterval& iv, double heading_var, Gri
   const Eigen::Vector2d g = kJ * ((1.0 + scale_) * (R_offset * ((0.5 * iv.dt) * (R0 * iv.v0_body + R1 * iv.v1_body))));
   Matrix4d Q = Matrix4d::Zero();
   const Eigen::Matrix2d C = iv.kind == VelocityInterval::Kind::kBetweenSamples ? iv.cov1 : iv.cov0;
-  Q.topLeftCorner<2, 2>() = (coherence * iv.dt * iv.dt) * ((R_world * C).eval() * R_world.transpose()) +
-                            (g * g.transpose()) * heading_var;
+  Q.topLeftCorner<2, 2>() =
+      (coherence * iv.dt * iv.dt) * ((R_world * C).eval() * R_world.transpose()) + (g * g.transpose()) * heading_var;
   Q(2, 2) = params_.heading_offset_random_walk * params_.heading_offset_random_walk * iv.dt;
   Q(3, 3) = params_.dvl_scale_random_walk * params_.dvl_scale_random_walk * iv.dt;
   const Matrix4d P_new = (F * P_).eval() * F.transpose() + Q;
@@ -71,9 +71,8 @@ void GridKalmanFusion::add_unknown_motion(double variance_m2) {
 }
 
 FixGate::Result GridKalmanFusion::apply_fix(const Eigen::Vector2d& z, const Eigen::Matrix2d& R, double ahead_time,
-                                            FixGate& gate, const GridCellEstimate& mirror,
-                                            double open_gap_variance) {
-  if (!own_) own_.emplace(mirror);  // from here on the fusion moves its own bump
+                                            FixGate& gate, const GridCellEstimate& mirror, double open_gap_variance) {
+  if (!own_) own_.emplace(mirror);        // from here on the fusion moves its own bump
   add_unknown_motion(open_gap_variance);  // the caller restarts the gap's growth at this fix
   const Eigen::Vector2d y = z - (own_->position() + ahead_time * velocity_);
   const Eigen::Matrix2d S = P_.topLeftCorner<2, 2>() + R;

@@ -14,8 +14,7 @@ HeadingBuffer::AddResult HeadingBuffer::add(const ImuSample& sample, double proc
     // Still usable while nothing processed depended on its interval: insert it where the
     // offline reader's sort would have placed it.
     const double floor = std::max(has_lower_ ? lower_.t : -std::numeric_limits<double>::infinity(), processed_until);
-    const bool repeated =
-        std::any_of(pending_.begin(), pending_.end(), [&](const ImuSample& p) { return p.t == s.t; });
+    const bool repeated = std::any_of(pending_.begin(), pending_.end(), [&](const ImuSample& p) { return p.t == s.t; });
     if (s.t > floor && !repeated) {
       auto it = pending_.end();
       while (it != pending_.begin() && std::prev(it)->t > s.t) --it;

@@ -63,7 +63,8 @@ StreamingEstimator::Core StreamingEstimator::make_core(const EstimatorParams& p)
   if (p.ekf) {
     EkfParams ekf_params = p.ekf_params;
     for (int i : {static_cast<int>(kEkfX), static_cast<int>(kEkfY)})
-      ekf_params.initial_estimate_covariance(i, i) = std::max(ekf_params.initial_estimate_covariance(i, i), initial_var);
+      ekf_params.initial_estimate_covariance(i, i) =
+          std::max(ekf_params.initial_estimate_covariance(i, i), initial_var);
     core.ekf.emplace(ekf_params, p.default_yaw_std, p.default_yaw_rate_std, p.use_yaw_rate, p.max_gap_s,
                      p.gap_speed_std);
   }
@@ -124,9 +125,15 @@ void StreamingEstimator::feed_imu(const ImuSample& sample) {
   s.yaw = sample.yaw + params_.heading_offset;  // a known offset applies to every estimator
   const double processed_until = core_.velocity.last_stamp().value_or(kNegInf);
   switch (core_.headings.add(s, processed_until)) {
-    case HeadingBuffer::AddResult::kAppended: drain(); break;
-    case HeadingBuffer::AddResult::kReordered: ++core_.counters.imu_reordered; break;
-    case HeadingBuffer::AddResult::kOutOfOrder: ++core_.counters.imu_out_of_order; break;
+    case HeadingBuffer::AddResult::kAppended:
+      drain();
+      break;
+    case HeadingBuffer::AddResult::kReordered:
+      ++core_.counters.imu_reordered;
+      break;
+    case HeadingBuffer::AddResult::kOutOfOrder:
+      ++core_.counters.imu_out_of_order;
+      break;
   }
 }
 
@@ -157,7 +164,9 @@ void StreamingEstimator::feed_dvl(const DvlSample& sample) {
       ++c.dvl_reordered;
       drain();
       break;
-    case DvlQueue::AddResult::kOutOfOrder: ++c.dvl_out_of_order; break;
+    case DvlQueue::AddResult::kOutOfOrder:
+      ++c.dvl_out_of_order;
+      break;
   }
 }
 
@@ -306,10 +315,8 @@ void StreamingEstimator::apply_fix(const PositionFix& fix, bool late) {
     count(r.decision, c.grid_fixes_accepted, c.grid_fixes_rejected, c.grid_recoveries);
   }
   if (core_.ekf) {
-    const FixGate::Result r = core_.ekf->add_fix(std::max(fix.t, core_.ekf->filter().initialized()
-                                                                      ? core_.ekf->filter().time()
-                                                                      : fix.t),
-                                                 z, R, core_.ekf_gate);
+    const FixGate::Result r = core_.ekf->add_fix(
+        std::max(fix.t, core_.ekf->filter().initialized() ? core_.ekf->filter().time() : fix.t), z, R, core_.ekf_gate);
     record.ekf = r.decision;
     record.ekf_mahalanobis = r.mahalanobis;
     count(r.decision, c.ekf_fixes_accepted, c.ekf_fixes_rejected, c.ekf_recoveries);
@@ -333,10 +340,17 @@ void StreamingEstimator::process(const DvlSample& s) {
   consume_until(s.t);
   const HeadingBuffer::Heading heading = core_.headings.at(s.t);
   switch (heading.status) {
-    case HeadingBuffer::Heading::Status::kOk: break;
-    case HeadingBuffer::Heading::Status::kNoSampleBefore: ++c.dvl_before_heading; return;
-    case HeadingBuffer::Heading::Status::kTooLate: ++c.dvl_out_of_order; return;  // came too late to be used
-    default: ++c.dvl_no_heading; return;
+    case HeadingBuffer::Heading::Status::kOk:
+      break;
+    case HeadingBuffer::Heading::Status::kNoSampleBefore:
+      ++c.dvl_before_heading;
+      return;
+    case HeadingBuffer::Heading::Status::kTooLate:
+      ++c.dvl_out_of_order;
+      return;  // came too late to be used
+    default:
+      ++c.dvl_no_heading;
+      return;
   }
   ++c.dvl_processed;
   const Eigen::Matrix2d cov2 = horizontal_dvl_covariance(s.cov);
@@ -450,8 +464,7 @@ void StreamingEstimator::process(const DvlSample& s) {
     checkpoints_.push_back(Checkpoint{s.t, current_input_ + 1, core_});
     // Keep one checkpoint at or before the window's start, so that any fix up to
     // fix_delay_window_s late finds one before it.
-    while (checkpoints_.size() > 1 && checkpoints_[1].t <= s.t - params_.fix_delay_window_s)
-      checkpoints_.pop_front();
+    while (checkpoints_.size() > 1 && checkpoints_[1].t <= s.t - params_.fix_delay_window_s) checkpoints_.pop_front();
     const std::size_t keep_from = checkpoints_.front().next_input;
     while (history_base_ < keep_from && !history_.empty()) {
       history_.pop_front();
@@ -587,8 +600,12 @@ std::vector<EstimateOutput> StreamingEstimator::run(const ImuSeries& imu, const 
           feed(s);
           break;
         }
-        case 1: feed(depth[static_cast<std::size_t>(e.index)]); break;
-        case 2: feed(fixes[static_cast<std::size_t>(e.index)]); break;
+        case 1:
+          feed(depth[static_cast<std::size_t>(e.index)]);
+          break;
+        case 2:
+          feed(fixes[static_cast<std::size_t>(e.index)]);
+          break;
         default: {
           DvlSample s;
           s.t = dvl.t[e.index];

@@ -81,6 +81,8 @@ std::vector<std::string> simd_backends() {
 
 std::string simd_backend() { return detail::kernels().name; }
 
-void set_simd_backend(const std::string& name) { detail::active.store(detail::by_name(name), std::memory_order_release); }
+void set_simd_backend(const std::string& name) {
+  detail::active.store(detail::by_name(name), std::memory_order_release);
+}
 
 }  // namespace gridnav

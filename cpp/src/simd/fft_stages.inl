@@ -198,10 +198,19 @@ struct Radices {
 };
 constexpr Radices factorize_ct(int n) {
   Radices f;
-  while (n % 4 == 0) { f.r[f.count++] = 4; n /= 4; }
-  while (n % 2 == 0) { f.r[f.count++] = 2; n /= 2; }
+  while (n % 4 == 0) {
+    f.r[f.count++] = 4;
+    n /= 4;
+  }
+  while (n % 2 == 0) {
+    f.r[f.count++] = 2;
+    n /= 2;
+  }
   for (int p = 3; p * p <= n; p += 2)
-    while (n % p == 0) { f.r[f.count++] = p; n /= p; }
+    while (n % p == 0) {
+      f.r[f.count++] = p;
+      n /= p;
+    }
   if (n > 1) f.r[f.count++] = n;
   for (;;) {
     int two = -1, three = -1;
@@ -264,8 +273,8 @@ inline void fixed_stage(const double* __restrict sr, const double* __restrict si
 // Stages S.. of one column: from src with row stride srow to the local buffer buf, or to dst
 // (row stride drow) for the last stage.
 template <int N, int S, int NS>
-inline void fixed_stages(ConstComplexPtr src, long srow, ComplexPtr dst, long drow, ComplexPtr buf,
-                         const FftPlan& plan, double sg) {
+inline void fixed_stages(ConstComplexPtr src, long srow, ComplexPtr dst, long drow, ComplexPtr buf, const FftPlan& plan,
+                         double sg) {
   constexpr Radices F = factorize_ct(N);
   constexpr int R = F.r[S];
   if constexpr (S + 1 == F.count) {
@@ -288,8 +297,8 @@ __attribute__((noinline)) void fixed_fft(const FftPlan& plan, ConstComplexPtr sr
   constexpr long row = static_cast<long>(kLanes) * ROWV;
   for (int v = 0; v < nvec; ++v) {
     alignas(32) double buf_re[2 * N * kLanes], buf_im[2 * N * kLanes];
-    fixed_stages<N, 0, 1>({src.re + kLanes * v, src.im + kLanes * v}, row,
-                          {dst.re + kLanes * v, dst.im + kLanes * v}, row, {buf_re, buf_im}, plan, sg);
+    fixed_stages<N, 0, 1>({src.re + kLanes * v, src.im + kLanes * v}, row, {dst.re + kLanes * v, dst.im + kLanes * v},
+                          row, {buf_re, buf_im}, plan, sg);
   }
 }
 
@@ -309,8 +318,7 @@ struct Shape {};
 // Runs the fixed-length transform when (plan.n, nvec) is one of the Shapes (and the plan's
 // radices agree with the compile-time ones).
 template <int... Ns, int... Rs>
-bool try_fixed_fft(const FftPlan& plan, ConstComplexPtr src, ComplexPtr dst, int nvec, double sg,
-                   Shape<Ns, Rs>...) {
+bool try_fixed_fft(const FftPlan& plan, ConstComplexPtr src, ComplexPtr dst, int nvec, double sg, Shape<Ns, Rs>...) {
   static_assert((fixed_fits<Ns>() && ...), "fixed lengths must factor into radices 2..6");
   bool done = false;
   auto attempt = [&](auto length, auto rowv) {
@@ -356,12 +364,23 @@ void fft(const FftPlan& plan, ConstComplexPtr src, ComplexPtr dst, ComplexPtr sc
     const int R = plan.radices[s];
     const ConstComplexPtr tw{plan.tw_re[s], plan.tw_im[s]};
     switch (R) {
-      case 2: radix_stage<2>(in, out, shape, tw); break;
-      case 3: radix_stage<3>(in, out, shape, tw); break;
-      case 4: radix_stage<4>(in, out, shape, tw); break;
-      case 5: radix_stage<5>(in, out, shape, tw); break;
-      case 6: radix_stage<6>(in, out, shape, tw); break;
-      default: generic_stage(in, out, shape, R, tw, {plan.root_re[s], plan.root_im[s]});
+      case 2:
+        radix_stage<2>(in, out, shape, tw);
+        break;
+      case 3:
+        radix_stage<3>(in, out, shape, tw);
+        break;
+      case 4:
+        radix_stage<4>(in, out, shape, tw);
+        break;
+      case 5:
+        radix_stage<5>(in, out, shape, tw);
+        break;
+      case 6:
+        radix_stage<6>(in, out, shape, tw);
+        break;
+      default:
+        generic_stage(in, out, shape, R, tw, {plan.root_re[s], plan.root_im[s]});
     }
     shape.ns *= R;
     in = {out.re, out.im};

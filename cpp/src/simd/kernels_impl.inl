@@ -20,15 +20,16 @@
 #pragma GCC diagnostic ignored "-Wpsabi"
 #endif
 
-#include "vector4.inl"
 #include "fft_stages.inl"
 #include "step_loops.inl"
+#include "vector4.inl"
 
 namespace gridnav::detail::GRIDNAV_SIMD_NS {
 namespace {
 
-constexpr KernelSet kSet = {GRIDNAV_SIMD_NAME, fft,         transpose_twiddle,  hermitian_product, untwiddle_pack,
-                            relu_unpack,       kernel_from_tables, transpose_scale,   dot4};
+constexpr KernelSet kSet = {
+    GRIDNAV_SIMD_NAME, fft, transpose_twiddle, hermitian_product, untwiddle_pack, relu_unpack, kernel_from_tables,
+    transpose_scale,   dot4};
 
 }  // namespace
 

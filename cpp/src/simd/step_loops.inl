@@ -137,8 +137,7 @@ double relu_unpack(ConstComplexGrid q, double gain, double offset, ConstComplexP
 
 // One row of `cols` entries of the kernel from M tables (M fixed, so the class loop unrolls).
 template <int M>
-inline void kernel_row(const double* const* t, const double* sc, const double* ry, double rx, int cols,
-                       double* row) {
+inline void kernel_row(const double* const* t, const double* sc, const double* ry, double rx, int cols, double* row) {
   const vd r = splat(rx);
   for (int f0 = 0; f0 < cols; f0 += kLanes) {
     vd best = load(t[0] + f0) * sc[0];
@@ -179,14 +178,30 @@ void kernel_from_tables(KernelTables kt, const double* rx, const double* ry, Gri
       sc[i] = scales[classes[i]];
     }
     switch (m) {
-      case 1: kernel_row<1>(t, sc, ry, rx[fx], cols, row); break;
-      case 2: kernel_row<2>(t, sc, ry, rx[fx], cols, row); break;
-      case 3: kernel_row<3>(t, sc, ry, rx[fx], cols, row); break;
-      case 4: kernel_row<4>(t, sc, ry, rx[fx], cols, row); break;
-      case 5: kernel_row<5>(t, sc, ry, rx[fx], cols, row); break;
-      case 6: kernel_row<6>(t, sc, ry, rx[fx], cols, row); break;
-      case 7: kernel_row<7>(t, sc, ry, rx[fx], cols, row); break;
-      default: kernel_row<8>(t, sc, ry, rx[fx], cols, row); break;
+      case 1:
+        kernel_row<1>(t, sc, ry, rx[fx], cols, row);
+        break;
+      case 2:
+        kernel_row<2>(t, sc, ry, rx[fx], cols, row);
+        break;
+      case 3:
+        kernel_row<3>(t, sc, ry, rx[fx], cols, row);
+        break;
+      case 4:
+        kernel_row<4>(t, sc, ry, rx[fx], cols, row);
+        break;
+      case 5:
+        kernel_row<5>(t, sc, ry, rx[fx], cols, row);
+        break;
+      case 6:
+        kernel_row<6>(t, sc, ry, rx[fx], cols, row);
+        break;
+      case 7:
+        kernel_row<7>(t, sc, ry, rx[fx], cols, row);
+        break;
+      default:
+        kernel_row<8>(t, sc, ry, rx[fx], cols, row);
+        break;
     }
   }
 }

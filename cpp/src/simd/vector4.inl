@@ -81,10 +81,14 @@ inline void store_pair(double* lo, double* hi, vd v) {
 }
 template <int i>
 inline v2 half(vd a, vd b) {  // the 128-bit half that holds lane i of (a, b)
-  if constexpr (i < 2) return a.lo;
-  else if constexpr (i < 4) return a.hi;
-  else if constexpr (i < 6) return b.lo;
-  else return b.hi;
+  if constexpr (i < 2)
+    return a.lo;
+  else if constexpr (i < 4)
+    return a.hi;
+  else if constexpr (i < 6)
+    return b.lo;
+  else
+    return b.hi;
 }
 template <int i, int j>
 inline v2 pick(vd a, vd b) {  // lanes i and j of (a, b)

@@ -40,7 +40,8 @@ class CellMaps:
 
 
 def analyse_cells(position, record: ActivityRecord, *, bin_size: float = 0.05, smoothing: float = 0.05,
-                  min_occupancy: float = 0.0, min_overlap: int = 20, extent: Optional[Sequence[float]] = None) -> CellMaps:
+                  min_occupancy: float = 0.0, min_overlap: int = 20,
+                  extent: Optional[Sequence[float]] = None) -> CellMaps:
     """Rate map (see :func:`rate_map`), autocorrelogram and :func:`grid_score` of each recorded cell.
 
     position: (n, 2) metres, world ENU, the trajectory the maps are drawn over (the record's own
@@ -50,7 +51,8 @@ def analyse_cells(position, record: ActivityRecord, *, bin_size: float = 0.05, s
                     min_occupancy=min_occupancy)
     acs = [autocorrelogram(maps.cell(k), min_overlap=min_overlap) for k in range(maps.n_cells)]
     scores = [grid_score(ac) for ac in acs]
-    params = {"bin_size_m": maps.bin_size, "smoothing_m": maps.smoothing, "smoothing_kind": "Gaussian standard deviation",
+    params = {"bin_size_m": maps.bin_size, "smoothing_m": maps.smoothing,
+              "smoothing_kind": "Gaussian standard deviation",
               "min_occupancy_s": maps.min_occupancy, "min_overlap_bins": int(min_overlap),
               "extent_m": list(maps.extent), "gridness_variant": GRIDNESS_VARIANT,
               "annulus": "central field (radial mean < 0.1 or first minimum) to the six nearest peaks + that radius",

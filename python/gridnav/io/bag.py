@@ -457,7 +457,8 @@ def read_bag(path, dvl_topic: Optional[str] = None, imu_topic: Optional[str] = N
              atmospheric_pressure: float = ATMOSPHERIC_PA) -> SensorLog:
     """Read a ROS 1 or ROS 2 bag into a SensorLog (body FLU / world ENU).
 
-    path: the .bag file, or the ROS 2 bag (its folder, or a .db3 / .mcap file). dvl_topic, imu_topic, truth_topic: topic names or None (auto-detect,
+    path: the .bag file, or the ROS 2 bag (its folder, or a .db3 / .mcap file). dvl_topic,
+    imu_topic, truth_topic: topic names or None (auto-detect,
     see the module docstring; ``truth_topic=""`` for none). frames: the sensors' conventions and
     mountings. use_receive_time: stamp samples with the bag receive time instead of the header.
     progress: called as ``progress(messages_done, messages_total)`` every 1000 messages and at

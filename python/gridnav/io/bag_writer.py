@@ -207,7 +207,8 @@ def _check_write_args(log, frames, path, overwrite: bool, caller: str) -> Path:
         raise ValueError("frames must be a gridnav.io.frames.FrameConfig")
     path = Path(path)
     if path.exists() and not overwrite:
-        raise FileExistsError(f"{path} exists; remove it or choose another path ({caller}(..., overwrite=True) replaces it)")
+        raise FileExistsError(f"{path} exists; remove it or choose another path "
+                              f"({caller}(..., overwrite=True) replaces it)")
     path.parent.mkdir(parents=True, exist_ok=True)
     return path
 

@@ -37,6 +37,9 @@ from . import rosmsg
 from .bag_types import make_typestore, register_connection_types, rosbags_type_name
 from .errors import LogReadError
 
+#: Added to the unreadable-storage message when a storage file (not a folder) was given.
+OLD_ROSBAGS_HINT = "; an older rosbags reads ROS 2 bags as folders only: pass the bag folder"
+
 #: Storage file suffixes of rosbag2 and their storage plugins.
 STORAGE_SUFFIXES: Dict[str, str] = {".db3": "sqlite3", ".mcap": "mcap"}
 
@@ -149,7 +152,7 @@ class Ros2Bag:
             return LogReadError(
                 f"{where}: its storage plugin {plugin!r} cannot be read by the installed "
                 f"rosbags {_rosbags_version()} (gridnav reads sqlite3 (.db3) and mcap (.mcap) "
-                f"storage{'' if target.is_dir() else '; an older rosbags reads ROS 2 bags as folders only: pass the bag folder'}; "
+                f"storage{'' if target.is_dir() else OLD_ROSBAGS_HINT}; "
                 "`ros2 bag convert` (ROS 2) rewrites a bag into one of them)")
         if metadata is not None and target == self.path and (
                 "metadata" in low or "yaml" in low or "subscriptable" in low):

@@ -197,7 +197,7 @@ class Controller:
              dt: float) -> Tuple[float, float, float]:
         if self.idle:
             return 0.0, 0.0, 0.0
-        c, g = self.p, self.guidance
+        g = self.guidance
         chi, speed, r_ff = g.reference(x, y)
         if g.holding:
             return self.hold(x, y, psi, u, v, r, dt, g.hold_point)

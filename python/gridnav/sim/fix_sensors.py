@@ -50,7 +50,6 @@ import numpy as np
 
 from ..data import DepthSamples, PositionFixes
 from .params import DepthSensorParams, GpsParams, UsblParams
-from .sensors import sample_times
 
 USBL_SOURCE = "usbl"
 GPS_SOURCE = "gps"

@@ -242,7 +242,8 @@ class GridnavNode:
             msg.deserialize(raw._buff)
         except Exception as err:  # genpy raises DeserializationError, struct.error, ValueError
             self._count("bad_messages")
-            self._log_throttled(f"{topic}_decode", rospy.logerr, f"cannot decode a {type_name} message on {topic}: {err}")
+            self._log_throttled(f"{topic}_decode", rospy.logerr,
+                                f"cannot decode a {type_name} message on {topic}: {err}")
             return None, type_name
         return msg, type_name
 
@@ -264,7 +265,8 @@ class GridnavNode:
                 conv = inputs.convert_fix(msg, type_name, t, topic, s.frames, s.fix_std, self._datum)
             except (ValueError, AttributeError) as err:
                 self.counters["bad_messages"] += 1
-                self._log_throttled(f"{topic}_convert", rospy.logerr, f"cannot convert a {type_name} message on {topic}: {err}")
+                self._log_throttled(f"{topic}_convert", rospy.logerr,
+                                    f"cannot convert a {type_name} message on {topic}: {err}")
                 return
             if self._datum is None and conv.datum is not None:
                 self._datum = conv.datum
@@ -292,7 +294,8 @@ class GridnavNode:
             sample = inputs.convert_depth(msg, type_name, t, s.frames, s.water_density, s.atmospheric_pressure)
         except (ValueError, AttributeError) as err:
             self._count("bad_messages")
-            self._log_throttled("depth_convert", rospy.logerr, f"cannot convert a {type_name} message on {topic}: {err}")
+            self._log_throttled("depth_convert", rospy.logerr,
+                                f"cannot convert a {type_name} message on {topic}: {err}")
             return
         with self._lock:
             self._reset_on_new_playback(self.depth_monitor, t, now_s)

@@ -9,7 +9,8 @@ row-major over (x, y, z, roll, pitch, yaw) and (vx, vy, vz, wx, wy, wz):
   dead-reckoning covariance of the velocity and heading the network integrated; the network
   has no uncertainty of its own); yaw = the IMU heading used, with ``EstimateOutput.heading_var``
   (the IMU's reported variance, else ``estimator.default_yaw_std**2``); twist linear = the DVL
-  body velocity with its body-frame covariance ``EstimateOutput.dvl_cov``.  Not estimated (z, roll, pitch, angular rates; and the twist of an invalid DVL
+  body velocity with its body-frame covariance ``EstimateOutput.dvl_cov``.  Not estimated (roll,
+  pitch, angular rates; and the twist of an invalid DVL
   sample, published as zero): variance :data:`UNKNOWN_VARIANCE`, no cross terms.
 - EKF (``~ekf/odom``): state [x, y, yaw, vx, vy, vyaw] and its 6x6 covariance P: P's x, y, yaw
   block -> pose (x, y, yaw) entries, P's vx, vy, vyaw block -> twist (vx, vy, wz) entries;

@@ -247,7 +247,8 @@ class NodeSettings:
         try:
             check_fix_std(self.fix_std)
         except ValueError:
-            raise ValueError(f"parameter ~fix_std must be a finite number of metres > 0, got {self.fix_std!r}") from None
+            raise ValueError(f"parameter ~fix_std must be a finite number of metres > 0, "
+                             f"got {self.fix_std!r}") from None
         if self.datum:
             try:
                 object.__setattr__(self, "datum", check_datum(self.datum))

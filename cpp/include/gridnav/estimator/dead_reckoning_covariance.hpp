@@ -46,8 +46,8 @@ class DeadReckoningCovariance {
  private:
   void begin_sample(const Eigen::Matrix2d& cov);
 
-  Eigen::Matrix2d committed_ = Eigen::Matrix2d::Zero();  // P_dvl of samples no longer used, P_heading, P_gaps
-  bool has_current_ = false;                             // a sample is in use (held or at the end)
+  Eigen::Matrix2d committed_ = Eigen::Matrix2d::Zero();       // P_dvl of samples no longer used, P_heading, P_gaps
+  bool has_current_ = false;                                  // a sample is in use (held or at the end)
   Eigen::Matrix2d current_weight_ = Eigen::Matrix2d::Zero();  // its M_k so far
   Eigen::Matrix2d current_cov_ = Eigen::Matrix2d::Zero();     // its C_k
   Eigen::Vector2d d_heading_ = Eigen::Vector2d::Zero();

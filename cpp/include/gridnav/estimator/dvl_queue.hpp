@@ -33,9 +33,7 @@ class DvlQueue {
   std::size_t drop_stale(double max_latency_s, double heading_until);
 
   /// True if the oldest waiting sample has its heading (stamp <= heading_until).
-  bool front_ready(double heading_until) const {
-    return !waiting_.empty() && waiting_.front().t <= heading_until;
-  }
+  bool front_ready(double heading_until) const { return !waiting_.empty() && waiting_.front().t <= heading_until; }
   DvlSample pop_front();
   /// Drops every waiting sample; returns how many.
   std::size_t clear();

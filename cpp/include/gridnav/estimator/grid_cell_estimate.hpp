@@ -42,12 +42,11 @@ class GridCellEstimate {
   /// single bump forms), then starts at initial_position (m, ENU) with covariance
   /// initial_variance I (m^2).
   GridCellEstimate(const NetworkParams& network, const IntegratorParams& integrator,
-                   const Eigen::Vector2d& initial_position, double initial_variance = 0.0,
-                   double process_noise = 0.0);
+                   const Eigen::Vector2d& initial_position, double initial_variance = 0.0, double process_noise = 0.0);
   /// Several modules (modules.modules.size() > 1: the phase-decoded estimate; one: as above).
   /// feedback: re-anchor the modules to the decoded position when their phases disagree.
-  GridCellEstimate(const ModuleSetParams& modules, const Eigen::Vector2d& initial_position,
-                   double initial_variance, double process_noise, bool feedback);
+  GridCellEstimate(const ModuleSetParams& modules, const Eigen::Vector2d& initial_position, double initial_variance,
+                   double process_noise, bool feedback);
 
   /// Moves the bump by the interval's displacement v_world dt (PathIntegrator::update) and adds
   /// the interval to the covariance model (see docs/model.md, eqs. 47, 52-55 and 74).

@@ -34,11 +34,11 @@ namespace gridnav {
 
 /// Priors and random walks of the fusion (see docs/model.md, eqs. 79 and 82).
 struct FusionParams {
-  double heading_offset_std = 30.0 * (kPi / 180.0);  ///< rad, prior std of psi_o (unknown offset)
+  double heading_offset_std = 30.0 * (kPi / 180.0);         ///< rad, prior std of psi_o (unknown offset)
   double heading_offset_random_walk = 0.1 * (kPi / 180.0);  ///< rad/sqrt(s): AHRS bias drift
-  double dvl_scale_std = 0.01;                        ///< prior std of s (relative)
-  double dvl_scale_random_walk = 0.0;                 ///< 1/sqrt(s)
-  double initial_position_std = 0.0;                  ///< m, prior std of delta_p per axis
+  double dvl_scale_std = 0.01;                              ///< prior std of s (relative)
+  double dvl_scale_random_walk = 0.0;                       ///< 1/sqrt(s)
+  double initial_position_std = 0.0;                        ///< m, prior std of delta_p per axis
 };
 
 class GridKalmanFusion {
@@ -60,9 +60,7 @@ class GridKalmanFusion {
                             const GridCellEstimate& mirror, double open_gap_variance = 0.0);
 
   /// Nominal position (m, ENU).
-  Eigen::Vector2d position(const GridCellEstimate& mirror) const {
-    return own_ ? own_->position() : mirror.position();
-  }
+  Eigen::Vector2d position(const GridCellEstimate& mirror) const { return own_ ? own_->position() : mirror.position(); }
   Eigen::Matrix2d position_covariance() const { return P_.topLeftCorner<2, 2>(); }
   double heading_offset() const { return heading_offset_; }
   double heading_offset_var() const { return P_(2, 2); }

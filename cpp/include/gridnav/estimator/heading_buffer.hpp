@@ -33,7 +33,7 @@ class HeadingBuffer {
       kGapTooLong,      ///< the samples around t are further apart than max_imu_gap_s
       kTooLate,         ///< t lies before the lower bracket: its samples were consumed already
     } status;
-    double yaw = 0.0;               ///< rad in (-pi, pi] when status == kOk
+    double yaw = 0.0;                     ///< rad in (-pi, pi] when status == kOk
     double lower_yaw_var = kNotReported;  ///< reported variance of the lower bracket (rad^2), NaN if none
     /// rad, interpolated linearly where both brackets report them (or the exact sample's), else NaN
     double roll = kNotReported, pitch = kNotReported;
@@ -60,9 +60,7 @@ class HeadingBuffer {
   }
 
   /// Stamp of the oldest waiting sample, +inf if none.
-  double next_stamp() const {
-    return pending_.empty() ? std::numeric_limits<double>::infinity() : pending_.front().t;
-  }
+  double next_stamp() const { return pending_.empty() ? std::numeric_limits<double>::infinity() : pending_.front().t; }
   /// Moves the oldest waiting sample out (it becomes the lower bracket) and returns it; there
   /// must be one.
   const ImuSample& consume_next() {

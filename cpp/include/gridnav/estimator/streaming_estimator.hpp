@@ -164,8 +164,8 @@ class StreamingEstimator {
     std::optional<GridKalmanFusion> fusion;
     VerticalChannel vertical;
     FixGate grid_gate, ekf_gate, fusion_gate;
-    std::deque<PositionFix> fixes;    // waiting for their time, by measurement time
-    std::deque<DepthSample> depth;    // likewise
+    std::deque<PositionFix> fixes;  // waiting for their time, by measurement time
+    std::deque<DepthSample> depth;  // likewise
     Eigen::Vector2d dr_xy;
     Eigen::Vector2d velocity_world = Eigen::Vector2d::Zero();  // of the last interval, for fixes
     std::optional<double> last_interval_end;
@@ -177,7 +177,7 @@ class StreamingEstimator {
   };
   using Input = std::variant<ImuSample, DvlSample, PositionFix, DepthSample>;
   struct Checkpoint {
-    double t;              // the processed DVL stamp the state is after
+    double t;                // the processed DVL stamp the state is after
     std::size_t next_input;  // index (into the input history) of the first input after it
     Core core;
   };
@@ -209,13 +209,13 @@ class StreamingEstimator {
   std::vector<EstimateOutput> outputs_;
   std::vector<FixRecord> fix_records_;
   // Late samples (per-message use): recent inputs and checkpoints, for re-runs.
-  bool keep_history_ = true;   // off during run(): a batch is fed in stamp order
-  bool replaying_ = false;     // re-feeding the history: sticky counters are not counted again
-  int revision_ = 0;           // of the outputs being produced
-  std::deque<Input> history_;  // inputs since the oldest checkpoint, in arrival order
-  std::size_t history_base_ = 0;  // input index of history_.front()
-  std::size_t input_count_ = 0;   // inputs fed so far (the next one's index)
-  std::size_t current_input_ = 0; // index of the input being fed
+  bool keep_history_ = true;       // off during run(): a batch is fed in stamp order
+  bool replaying_ = false;         // re-feeding the history: sticky counters are not counted again
+  int revision_ = 0;               // of the outputs being produced
+  std::deque<Input> history_;      // inputs since the oldest checkpoint, in arrival order
+  std::size_t history_base_ = 0;   // input index of history_.front()
+  std::size_t input_count_ = 0;    // inputs fed so far (the next one's index)
+  std::size_t current_input_ = 0;  // index of the input being fed
   std::deque<Checkpoint> checkpoints_;
 };
 

@@ -32,8 +32,8 @@ struct VelocityInterval {
   Kind kind = Kind::kBetweenSamples;
   double dt = 0.0;                                    ///< s, > 0
   Eigen::Vector2d v_world = Eigen::Vector2d::Zero();  ///< m/s ENU, mean over the interval
-  double cos0 = 1.0, sin0 = 0.0;  ///< heading psi0 at the start
-  double cos1 = 1.0, sin1 = 0.0;  ///< heading psi1 at the end (psi0 for kHeldUntilGap)
+  double cos0 = 1.0, sin0 = 0.0;                      ///< heading psi0 at the start
+  double cos1 = 1.0, sin1 = 0.0;                      ///< heading psi1 at the end (psi0 for kHeldUntilGap)
   Eigen::Vector2d v0_body = Eigen::Vector2d::Zero();  ///< m/s FLU at the start (the held sample)
   Eigen::Vector2d v1_body = Eigen::Vector2d::Zero();  ///< m/s FLU at the end
   Eigen::Matrix2d cov0 = Eigen::Matrix2d::Zero();     ///< (m/s)^2 body, of v0_body's sample
@@ -42,7 +42,7 @@ struct VelocityInterval {
 
 /// A horizontal body velocity with its 2 x 2 covariance.
 struct BodyVelocity {
-  Eigen::Vector2d v = Eigen::Vector2d::Zero();  ///< m/s FLU
+  Eigen::Vector2d v = Eigen::Vector2d::Zero();    ///< m/s FLU
   Eigen::Matrix2d cov = Eigen::Matrix2d::Zero();  ///< (m/s)^2
 };
 
@@ -51,8 +51,8 @@ class VelocityIntegrator {
   /// What one processed DVL sample did.
   struct Step {
     std::optional<VelocityInterval> interval;  ///< set when something was integrated
-    std::optional<double> gap_started;  ///< the hold ran out at this time (s): a gap began
-    std::optional<DvlGap> gap_ended;    ///< this valid sample ended a gap (last valid t, this t)
+    std::optional<double> gap_started;         ///< the hold ran out at this time (s): a gap began
+    std::optional<DvlGap> gap_ended;           ///< this valid sample ended a gap (last valid t, this t)
   };
 
   explicit VelocityIntegrator(double max_gap_s) : max_gap_s_(max_gap_s) {}
