@@ -811,7 +811,8 @@ fusion is off); snapshots: [(t, (ny, nx) activity), ...]; fixes: the fix records
           },
           "A copy of the EKF baseline now, or None when it is off.")
       .def("activity_grid", &StreamingEstimator::activity_grid, py::arg("module") = 0,
-           "Current normalized activity of one grid module (0: the finest, the only one by default) as\n"
+           "Current normalized activity of one grid module (in the order of the modules: 0 is the finest for\n"
+           "modules = M, the only one by default) as "
            "an (ny, nx) array (row iy, column ix).")
       .def_property_readonly("module_count", &StreamingEstimator::module_count, "Grid modules of the grid estimate.");
 }

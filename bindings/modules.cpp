@@ -32,6 +32,7 @@ ResultDict decode_dict(const PhaseDecode& d) {
   out["sum_squares"] = d.sum_squares;
   out["runner_up"] = d.runner_up;
   out["candidates"] = d.candidates;
+  out["ambiguous"] = d.ambiguous;
   out["confident"] = d.confident;
   return ResultDict(std::move(out));
 }
@@ -120,7 +121,9 @@ void bind_modules(py::module_& m) {
       .def(
           "decode", [](const ModuleSet& s) { return decode_dict(s.decode()); },
           "The position (2,) m the phases encode, by a global search: a dict with position, max_residual\n"
-          "(sheet units), sum_squares, runner_up (the best elsewhere), candidates, confident.")
+          "(sheet units), sum_squares, runner_up (the best elsewhere), candidates, ambiguous (another position\n"
+          "in the square is consistent too: the square is larger than the unambiguous range), confident\n"
+          "(consistent within the tolerance and not ambiguous).")
       .def(
           "decode_near",
           [](const ModuleSet& s, ArrayLike hint) { return decode_dict(s.decode_near(as_vector2(hint, "hint"))); },
@@ -187,6 +190,9 @@ void bind_modules(py::module_& m) {
       .def_static(
           "default_spacings",
           [](int M, double finest) {
+            if (M < 1) throw py::value_error("M must be >= 1 (modules), got " + std::to_string(M));
+            if (!(std::isfinite(finest) && finest > 0.0))
+              throw py::value_error("finest must be a finite spacing > 0 (m), got " + std::to_string(finest));
             std::vector<double> out;
             for (const auto& s : ModuleSetParams::default_modules(M, 1.0 / finest)) out.push_back(1.0 / s.alpha);
             return out;

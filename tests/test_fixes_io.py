@@ -194,7 +194,9 @@ def test_info_suggests_fix_and_depth_topics_quoted(survey, tmp_path):
     assert info["topics"]["/usbl/pose"]["role"] == "fix (suggested)"
     cmd = info["suggested_command"]
     assert f"'{spaced}'" in cmd
-    assert "--fix-topic /gps/fix --fix-topic /usbl/pose --depth-topic /pressure" in cmd
+    # NavSatFix and pose fixes: the command asks for the world frame's origin, and a note says why.
+    assert "--fix-topic /gps/fix --fix-topic /usbl/pose --datum LAT,LON --depth-topic /pressure" in cmd
+    assert any("replace LAT,LON" in n and "/gps/fix" in n for n in info["notes"])
 
 
 # --- hand-built bags ---------------------------------------------------------------------------

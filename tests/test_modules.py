@@ -103,6 +103,52 @@ def test_bad_module_parameters_raise_value_errors_naming_them(kwargs, match):
         GridModules(**kwargs)
 
 
+def test_bad_range_and_spacing_arguments_raise_value_errors():
+    with pytest.raises(ValueError, match="search_limit must be finite and > 0"):
+        GridModules.unambiguous_range([1.0, 1.5], search_limit=float("nan"))
+    with pytest.raises(ValueError, match="search_limit must be finite and > 0"):
+        GridModules.unambiguous_range([1.0, 1.5], search_limit=-1.0)
+    with pytest.raises(ValueError, match="tolerance must be in"):
+        GridModules.theoretical_range([1.0, 1.5], tolerance=0.7)
+    with pytest.raises(ValueError, match="at least one module"):
+        GridModules.theoretical_range([])
+    with pytest.raises(ValueError, match="finest must be a finite spacing > 0"):
+        GridModules.default_spacings(3, 0.0)
+    with pytest.raises(ValueError, match="M must be >= 1"):
+        GridModules.default_spacings(0)
+
+
+def test_warm_decode_needs_no_search_and_a_wide_square_is_ambiguous():
+    """Near the truth one candidate is enough; three modules (range 22.5 m) searched over 500 m
+    find aliases, so the global decode says so and is not confident."""
+    g = GridModules(spacings=GridModules.default_spacings(3), nx=16, ny=16)
+    g.update_many(np.tile([0.3, 0.1], (100, 1)), 0.1)
+    near = g.decode_near(g.anchor + [3.2, 1.1])
+    assert near["candidates"] == 1 and near["confident"] and not near["ambiguous"]
+    wide = g.decode()
+    assert wide["ambiguous"] and not wide["confident"] and wide["candidates"] > 1000
+
+
+def test_without_feedback_a_straight_run_never_jumps_to_an_alias():
+    """Three modules, no feedback, noise-free: the finest module's integration error grows the
+    residual along a 135 m straight run. The decode must follow the track (warm, while the phases
+    agree) or report a failure, never output an alias of the code (before: a 164 m jump)."""
+    from gridnav.data import DvlSamples, ImuSamples, SensorLog
+    n = 2500
+    t = np.arange(n) * 0.1
+    heading = np.full(n, math.atan2(0.2, 0.5))
+    log = SensorLog(dvl=DvlSamples(t=t, v_body=np.tile([math.hypot(0.5, 0.2), 0.0, 0.0], (n, 1)),
+                                   valid=np.ones(n, bool), cov=np.tile(np.eye(3) * 1e-6, (n, 1, 1))),
+                    imu=ImuSamples(t=np.arange(0.0, t[-1] + 0.1, 0.02), yaw=np.full(len(np.arange(0.0, t[-1] + 0.1,
+                                                                                          0.02)), heading[0])),
+                    name="straight")
+    res = run_log(log, EstimatorConfig(modules=3, module_feedback=False, ekf=False, fusion=False), n_snapshots=0)
+    jumps = np.hypot(*np.diff(res.grid_xy, axis=0).T)
+    assert np.max(jumps) < 0.2  # 0.054 m per 0.1 s step: no jump
+    assert np.max(np.hypot(*(res.grid_xy - res.dr_xy).T)) < 1.0
+    assert np.hypot(*res.dr_xy[-1]) > 130.0
+
+
 def test_bad_module_index_and_velocities():
     g = GridModules(spacings=[1.0, 2.0])
     with pytest.raises(ValueError, match=r"module must be in \[0, 2\)"):
@@ -150,6 +196,13 @@ def test_modules_config_builds_the_specs():
     (dict(modules=[]), "modules"),
     (dict(module_ratio="x"), "module_ratio"),
     (dict(module_feedback=1), "module_feedback"),
+    (dict(modules=3, module_ratio=1.0), "module_ratio must be a finite number > 1"),
+    (dict(modules=3, module_ratio=float("nan")), "module_ratio must be a finite number > 1"),
+    (dict(modules=3, module_orientation_step=float("inf")), "module_orientation_step must be a finite number"),
+    (dict(modules=[1.0, float("inf")]), "modules"),
+    (dict(phase_tolerance=0.7), r"phase_tolerance must be in \(0, 0.5\)"),  # checked with one module too
+    (dict(decode_range_m=-1.0), "decode_range_m must be finite and > 0"),
+    (dict(modules=3, decode_range_m=3.0), "decode_range_m must be at least twice the coarsest grid spacing"),
 ])
 def test_bad_modules_config_raises_value_errors(kwargs, match):
     with pytest.raises(ValueError, match=match):

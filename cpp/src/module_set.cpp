@@ -1,6 +1,7 @@
 // See gridnav/module_set.hpp.
 #include "gridnav/module_set.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <stdexcept>
 #include <string>
@@ -36,6 +37,17 @@ void ModuleSetParams::validate() const {
     n.validate();
   }
   integrator.validate();
+  validate_decoding();
+  // The search square must hold an image of the coarsest module's phase (the hexagonal lattice's
+  // covering radius is 0.58 spacings): at least two coarsest spacings on a side.
+  double coarsest = 0.0;
+  for (const ModuleSpec& s : modules) coarsest = std::max(coarsest, 1.0 / s.alpha);
+  if (modules.size() > 1 && decode_range_m < 2.0 * coarsest)
+    throw std::invalid_argument("decode_range_m must be at least twice the coarsest grid spacing (" +
+                                fmt(2.0 * coarsest) + " m here), got " + fmt(decode_range_m));
+}
+
+void ModuleSetParams::validate_decoding() const {
   if (!(phase_tolerance > 0.0 && phase_tolerance < 0.5))
     throw std::invalid_argument("phase_tolerance must be in (0, 0.5) sheet units, got " + fmt(phase_tolerance));
   if (!(std::isfinite(decode_range_m) && decode_range_m > 0.0))

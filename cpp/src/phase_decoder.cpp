@@ -25,15 +25,16 @@ Eigen::Matrix2d lattice() {
   return B;
 }
 
-// Calls f(d) for every lattice image d = W (delta + B n) inside the square |d_x|, |d_y| <= half.
+// Calls f(d) for every lattice image d = W (delta + B n) inside the square |d - center| <= half
+// (each axis).
 template <class F>
 void for_each_image(const Eigen::Matrix2d& A, const Eigen::Matrix2d& W, const Eigen::Vector2d& delta, double half,
-                    F&& f) {
+                    const Eigen::Vector2d& center, F&& f) {
   const Eigen::Matrix2d B = lattice(), B_inv = B.inverse();
   double lo1 = kInf, hi1 = -kInf, lo2 = kInf, hi2 = -kInf;
   for (double sx : {-half, half}) {
     for (double sy : {-half, half}) {
-      const Eigen::Vector2d c = B_inv * (A * Eigen::Vector2d(sx, sy) - delta);
+      const Eigen::Vector2d c = B_inv * (A * (center + Eigen::Vector2d(sx, sy)) - delta);
       lo1 = std::min(lo1, c.x());
       hi1 = std::max(hi1, c.x());
       lo2 = std::min(lo2, c.y());
@@ -43,7 +44,7 @@ void for_each_image(const Eigen::Matrix2d& A, const Eigen::Matrix2d& W, const Ei
   for (long n2 = static_cast<long>(std::floor(lo2)); n2 <= static_cast<long>(std::ceil(hi2)); ++n2) {
     for (long n1 = static_cast<long>(std::floor(lo1)); n1 <= static_cast<long>(std::ceil(hi1)); ++n1) {
       const Eigen::Vector2d d = W * (delta + B * Eigen::Vector2d(static_cast<double>(n1), static_cast<double>(n2)));
-      if (std::abs(d.x()) <= half && std::abs(d.y()) <= half) f(d);
+      if (std::abs(d.x() - center.x()) <= half && std::abs(d.y() - center.y()) <= half) f(d);
     }
   }
 }
@@ -107,6 +108,11 @@ Eigen::Vector2d PhaseDecoder::refine(const std::vector<Eigen::Vector2d>& deltas,
 }
 
 PhaseDecode PhaseDecoder::decode(const std::vector<Eigen::Vector2d>& deltas) const {
+  return decode_around(deltas, Eigen::Vector2d::Zero());
+}
+
+PhaseDecode PhaseDecoder::decode_around(const std::vector<Eigen::Vector2d>& deltas,
+                                        const Eigen::Vector2d& center) const {
   if (deltas.size() != modules_.size())
     throw std::invalid_argument("decode: " + std::to_string(deltas.size()) + " phases for " +
                                 std::to_string(modules_.size()) + " modules");
@@ -115,12 +121,14 @@ PhaseDecode PhaseDecoder::decode(const std::vector<Eigen::Vector2d>& deltas) con
   best.runner_up = kInf;
   const double finest_spacing = 1.0 / modules_.back().alpha;
   int candidates = 0;
+  std::vector<Eigen::Vector2d> consistent;  // every candidate within the tolerance
   for_each_image(modules_[0].sheet_from_world, world_from_sheet_[0], deltas[static_cast<std::size_t>(order_[0])],
-                 0.5 * search_side_, [&](const Eigen::Vector2d& start) {
+                 0.5 * search_side_, center, [&](const Eigen::Vector2d& start) {
                    ++candidates;
                    const Eigen::Vector2d d = refine(deltas, start);
                    double worst = 0.0;
                    const double ss = sum_squares(deltas, d, &worst);
+                   if (worst < tolerance_) consistent.push_back(d);
                    if (ss < best.sum_squares) {
                      if ((d - best.displacement).norm() > 0.5 * finest_spacing) best.runner_up = best.sum_squares;
                      best.sum_squares = ss;
@@ -131,7 +139,12 @@ PhaseDecode PhaseDecoder::decode(const std::vector<Eigen::Vector2d>& deltas) con
                    }
                  });
   best.candidates = candidates;
-  best.confident = best.max_residual < tolerance_;
+  // A second consistent position, distinct from the best, means the square holds an alias of the
+  // code (it is larger than the unambiguous range): the phases alone cannot tell which is right.
+  best.ambiguous = std::any_of(consistent.begin(), consistent.end(), [&](const Eigen::Vector2d& d) {
+    return (d - best.displacement).norm() > 0.5 * finest_spacing;
+  });
+  best.confident = candidates > 0 && best.max_residual < tolerance_ && !best.ambiguous;
   return best;
 }
 
@@ -151,14 +164,17 @@ PhaseDecode PhaseDecoder::decode_near(const std::vector<Eigen::Vector2d>& deltas
   near.confident = near.max_residual < tolerance_;
   // A consistent candidate next to the hint continues the track (as phase unwrapping does), also
   // beyond the searched square where the code alone would be ambiguous: no search needed.
-  if (near.max_residual < 0.5 * tolerance_) return near;
-  PhaseDecode global = decode(deltas);
+  if (near.confident) return near;
+  // Else search the square around the hint (a track lost far from the anchor can be found again).
+  PhaseDecode global = decode_around(deltas, hint);
   global.candidates += 1;
   return global;
 }
 
 double PhaseDecoder::unambiguous_range(const std::vector<ModuleGeometry>& modules, double tolerance,
                                        double search_limit) {
+  if (!(std::isfinite(search_limit) && search_limit > 0.0))
+    throw std::invalid_argument("search_limit must be finite and > 0 (m), got " + std::to_string(search_limit));
   const PhaseDecoder probe(modules, tolerance, 1.0);
   const std::vector<Eigen::Vector2d> zero(modules.size(), Eigen::Vector2d::Zero());
   const double coarsest = 1.0 / probe.modules_.front().alpha, finest = 1.0 / probe.modules_.back().alpha;
@@ -166,7 +182,7 @@ double PhaseDecoder::unambiguous_range(const std::vector<ModuleGeometry>& module
   for (double half = std::min(search_limit, 4.0 * coarsest);; half = std::min(search_limit, 3.0 * half)) {
     double nearest = kInf;
     for_each_image(probe.modules_[0].sheet_from_world, probe.world_from_sheet_[0], zero[0], half,
-                   [&](const Eigen::Vector2d& start) {
+                   Eigen::Vector2d::Zero(), [&](const Eigen::Vector2d& start) {
                      if (start.norm() < 0.5 * finest) return;  // the true position itself
                      const Eigen::Vector2d d = probe.refine(zero, start);
                      if (d.norm() < 0.5 * finest) return;
@@ -179,6 +195,9 @@ double PhaseDecoder::unambiguous_range(const std::vector<ModuleGeometry>& module
 }
 
 double PhaseDecoder::theoretical_range(const std::vector<ModuleGeometry>& modules, double tolerance) {
+  if (modules.empty()) throw std::invalid_argument("theoretical_range: at least one module (spacing) is needed");
+  if (!(tolerance > 0.0 && tolerance < 0.5))
+    throw std::invalid_argument("tolerance must be in (0, 0.5) sheet units, got " + std::to_string(tolerance));
   const double pi = 3.14159265358979323846;
   const double per_module = 2.0 * pi * tolerance * tolerance / std::sqrt(3.0);  // area fraction that matches
   double finest = kInf, fraction = 1.0;

@@ -46,13 +46,42 @@ TEST(PhaseDecoder, FindsADisplacementFromExactPhases) {
   EXPECT_TRUE(found.confident);
   EXPECT_GT(found.candidates, 1000);
   EXPECT_GT(found.runner_up, 100.0 * found.sum_squares + 1e-6);
-  // A good hint needs no search; a bad one falls back to it and gets the same answer.
+  // A good hint needs no search; a bad one falls back to the search around it and gets the same
+  // answer; a hint further than half the square from the truth finds nothing consistent.
   const auto near = decoder.decode_near(deltas, d + Eigen::Vector2d(0.2, -0.1));
   EXPECT_EQ(near.candidates, 1);
   EXPECT_LT((near.displacement - d).norm(), 1e-9);
-  const auto far_hint = decoder.decode_near(deltas, Eigen::Vector2d(-100.0, 40.0));
+  const auto far_hint = decoder.decode_near(deltas, d + Eigen::Vector2d(-180.0, 120.0));
   EXPECT_GT(far_hint.candidates, 1000);
   EXPECT_LT((far_hint.displacement - d).norm(), 1e-9);
+  EXPECT_TRUE(far_hint.confident);
+  const auto lost = decoder.decode_near(deltas, d + Eigen::Vector2d(-300.0, 0.0));
+  EXPECT_FALSE(lost.confident);
+  EXPECT_FALSE(lost.ambiguous);
+}
+
+TEST(PhaseDecoder, ASquareLargerThanTheRangeIsAmbiguousAndEmptyIsNotConfident) {
+  // Three modules repeat within 22.5 m (docs/model.md, section 20): a 500 m search holds aliases.
+  const auto geo = ModuleSet::geometry(ModuleSetParams::default_modules(3));
+  const double range = PhaseDecoder::unambiguous_range(geo, 0.05, 100.0);
+  ASSERT_GT(range, 10.0);
+  ASSERT_LT(range, 40.0);
+  const Eigen::Vector2d d(3.3, -2.1);
+  std::vector<Eigen::Vector2d> deltas;
+  for (const auto& g : geo) deltas.push_back(gridnav::SheetGeometry::nearest_image(g.sheet_from_world * d));
+  const auto wide = PhaseDecoder(geo, 0.05, 500.0).decode(deltas);
+  EXPECT_TRUE(wide.ambiguous);
+  EXPECT_FALSE(wide.confident);
+  const auto inside = PhaseDecoder(geo, 0.05, 0.9 * range).decode(deltas);
+  EXPECT_FALSE(inside.ambiguous);
+  EXPECT_TRUE(inside.confident);
+  EXPECT_LT((inside.displacement - d).norm(), 1e-9);
+  // A square too small to hold any image of the coarsest module: no candidate, not confident.
+  const auto empty = PhaseDecoder(geo, 0.05, 0.2).decode(deltas);
+  EXPECT_EQ(empty.candidates, 0);
+  EXPECT_FALSE(empty.confident);
+  EXPECT_THROW(PhaseDecoder::unambiguous_range(geo, 0.05, std::nan("")), std::invalid_argument);
+  EXPECT_THROW(PhaseDecoder::theoretical_range(geo, 0.7), std::invalid_argument);
 }
 
 TEST(ModuleSet, TracksAPathAndItsPhasesAloneSayWhereItIs) {

@@ -1242,8 +1242,8 @@ class StreamingEstimator:
         ...
     def activity_grid(self, module: typing.SupportsInt | typing.SupportsIndex = 0) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, n]"]:
         """
-        Current normalized activity of one grid module (0: the finest, the only one by default) as
-        an (ny, nx) array (row iy, column ix).
+        Current normalized activity of one grid module (in the order of the modules: 0 is the finest for
+        modules = M, the only one by default) as an (ny, nx) array (row iy, column ix).
         """
     @typing.overload
     def add_depth(self, sample: DepthSample) -> None:
@@ -1395,7 +1395,9 @@ class GridModules:
     def decode(self) -> dict[str, typing.Any]:
         """
         The position (2,) m the phases encode, by a global search: a dict with position, max_residual
-        (sheet units), sum_squares, runner_up (the best elsewhere), candidates, confident.
+        (sheet units), sum_squares, runner_up (the best elsewhere), candidates, ambiguous (another position
+        in the square is consistent too: the square is larger than the unambiguous range), confident
+        (consistent within the tolerance and not ambiguous).
         """
     def decode_near(self, hint: numpy.typing.ArrayLike) -> dict[str, typing.Any]:
         """

@@ -1,4 +1,4 @@
-"""Command line: gridnav demo | simulate | replay | info | scenarios."""
+"""Command line: gridnav demo | simulate | replay | ratemap | info | scenarios."""
 from __future__ import annotations
 
 import argparse
@@ -24,6 +24,17 @@ def _parse_value(text: str):
     if low == "none":
         return None
     return text
+
+
+def _duration(text: str) -> float:
+    """--duration: seconds of simulated time, checked here so the message names the option."""
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected seconds, got {text!r}") from None
+    if not (0.1 <= value <= 1e6):
+        raise argparse.ArgumentTypeError(f"must be in [0.1, 1000000] s, got {text}")
+    return value
 
 
 def _parse_sets(items: Optional[List[str]], what: str) -> dict:
@@ -229,6 +240,12 @@ def _failure_reason(err: BaseException) -> str:
     return display_path(f"internal error ({type(err).__name__}: {err}); please report it")
 
 
+def _with_input(record) -> str:
+    """'input: reason', without repeating the input where the reason already starts with it."""
+    reason = str(record.reason)
+    return reason if reason.startswith(f"{record.input}:") else f"{record.input}: {reason}"
+
+
 def _warn(command: str, text: str) -> None:
     from .outputs import display_path
     print(f"gridnav {command}: warning: {display_path(text)}", file=sys.stderr)
@@ -299,7 +316,7 @@ def cmd_replay(args) -> int:
                         record.folder = record.name
                 except Exception as err:  # one bad log must not cost the others their results
                     record.status, record.reason = "failed", _failure_reason(err)
-                    print(f"gridnav replay: error: {record.input}: {record.reason}", file=sys.stderr)
+                    print(f"gridnav replay: error: {_with_input(record)}", file=sys.stderr)
                     stop = args.fail_fast
                     continue
                 record.status = "ok"
@@ -338,7 +355,7 @@ def cmd_replay(args) -> int:
               + (f", {sum(r.status == 'skipped' for r in failed)} not attempted (--fail-fast)"
                  if any(r.status == "skipped" for r in failed) else "") + ":", file=sys.stderr)
         for r in failed:
-            print(f"  {r.input}: {r.reason}", file=sys.stderr)
+            print(f"  {_with_input(r)}", file=sys.stderr)
         return EXIT_SOME_FAILED
     if warnings:
         print(f"\ngridnav replay: {len(warnings)} warning(s); see report.md and summary.json:", file=sys.stderr)
@@ -450,9 +467,10 @@ def cmd_ratemap(args) -> int:
                                           "oriented at -beta_m (mod 60 deg), beta_m = beta + m "
                                           "module_orientation_step"}
     else:
-        info["network_fields"] = {"spacing_m_in_input_frame": 1.0 / cfg.alpha,
+        alpha, beta = cfg.first_module_gain()
+        info["network_fields"] = {"spacing_m_in_input_frame": 1.0 / alpha,
                                   "spacing_m_in_grid_estimate_frame": record.gamma,
-                                  "orientation_rad": (-cfg.beta) % (math.pi / 3),
+                                  "orientation_rad": (-beta) % (math.pi / 3),
                                   "note": "fields form a hexagonal lattice oriented at -beta (mod 60 deg)"}
     out = Path(args.output)
     title = (f"{log.name}: {args.positions} positions, bins {result.maps.bin_size:g} m, "
@@ -542,10 +560,11 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("scenario")
     p.add_argument("-o", "--output", required=True)
     p.add_argument("--seed", type=int, default=None)
-    p.add_argument("--duration", type=float, default=None, help="seconds")
+    p.add_argument("--duration", type=_duration, default=None, help="seconds of simulated time")
     p.add_argument("--dvl-noise", type=float, default=None, help="DVL white noise std, m/s")
     p.add_argument("--set", action="append", metavar="KEY=VALUE", help="scenario override, e.g. dvl.rate_hz=5")
-    p.add_argument("--bag", default=None, help="also write the run as a ROS 1 bag")
+    p.add_argument("--bag", default=None,
+                   help="also write the run as a ROS 1 bag (stamps from 1000 s: ROS time 0 means unset)")
     p.add_argument("--animate", action="store_true", help="also write a GIF of the network activity")
     p.add_argument("--fix-period", type=float, default=None, metavar="S",
                    help="feed at most one of the scenario's position fixes per S seconds (the first in each "
@@ -613,7 +632,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("-o", "--output", required=True, help="output folder")
     p.add_argument("--log", action="store_true", help="read SOURCE as a log even if it is a .toml run file")
     p.add_argument("--seed", type=int, default=None, help="scenario seed")
-    p.add_argument("--duration", type=float, default=None, help="scenario duration, s")
+    p.add_argument("--duration", type=_duration, default=None, help="scenario duration, s")
     p.add_argument("--set", action="append", metavar="KEY=VALUE", help="scenario override, e.g. path.lanes=30")
     p.add_argument("--cells", default=None, metavar="J1,J2,..",
                    help="flat cell indices iy*nx+ix within a module's sheet, e.g. 0,17,230 (with several modules: "

@@ -8,6 +8,8 @@ NumPy scalars count as the Python types they stand for.
 """
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 __all__ = ["FIELD_TYPES", "check_field_type"]
@@ -48,7 +50,8 @@ FIELD_TYPES = {
     "heading_offset_random_walk": ("float", "a number >= 0 (rad/sqrt(s))"),
     "dvl_scale_random_walk": ("float", "a number >= 0 (1/sqrt(s))"),
     "record_cells": ("cells", "a list of cell indices (integers in [0, nx * ny * modules))"),
-    "modules": ("modules", "an integer >= 1 (modules) or a list of grid spacings in metres"),
+    "modules": ("modules", "an integer in [1, 12] (how many modules; 5 already decode beyond 5 km) or a "
+                           "non-empty list of grid spacings in metres, each finite and > 0"),
     "module_ratio": ("float", "a number > 1 (spacing ratio of successive modules)"),
     "module_orientation_step": ("float", "a finite number (rad)"),
     "phase_tolerance": ("float", "a number in (0, 0.5) (sheet units)"),
@@ -100,10 +103,10 @@ def check_field_type(name: str, value) -> None:
         raise bad()
     if kind == "modules":
         if _is_int(value):
-            if value < 1:
+            if not 1 <= value <= 12:
                 raise bad()
         elif isinstance(value, (str, bytes)) or not hasattr(value, "__iter__") or not list(value) \
-                or not all(_is_number(v) and v > 0 for v in value):
+                or not all(_is_number(v) and math.isfinite(v) and v > 0 for v in value):
             raise bad()
     if kind == "cells" and (isinstance(value, (str, bytes)) or not hasattr(value, "__iter__")
                             or not all(_is_int(v) for v in value)):

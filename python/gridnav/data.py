@@ -216,3 +216,14 @@ class SensorLog:
     report: dict = field(default_factory=dict)
     fixes: Optional[PositionFixes] = None
     depth: Optional[DepthSamples] = None
+
+    def shifted(self, dt: float) -> "SensorLog":
+        """A copy with every time (samples, fix arrivals, reference) moved by dt seconds."""
+        import copy
+        out = copy.deepcopy(self)
+        for samples in (out.dvl, out.imu, out.truth, out.fixes, out.depth):
+            if samples is not None:
+                samples.t = samples.t + dt
+        if out.fixes is not None:
+            out.fixes.arrival = out.fixes.arrival + dt
+        return out

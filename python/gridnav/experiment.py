@@ -42,6 +42,10 @@ __all__ = ["RunOutput", "evaluate", "write_run_artefacts", "run_scenario", "demo
 
 DEMO_SCENARIOS = ("circle", "rectangle_waves")
 
+#: Simulated bags start at this ROS time (s), not 0: a zero stamp means "unset" to ROS 1 (readers
+#: and the node replace it by the receive time) and a /clock of 0 means no time yet.
+BAG_START_S = 1000.0
+
 
 @dataclass
 class RunOutput:
@@ -323,7 +327,7 @@ def run_scenario(name_or_path: str, out_dir, seed: Optional[int] = None, overrid
         if bag:
             from .io import write_bag
             bag_path = stage / bag_inside if bag_inside is not None else Path(bag)
-            write_bag(log, bag_path)
+            write_bag(log.shifted(BAG_START_S), bag_path)
             files.append(str(bag_path))
         run = evaluate(log, config, progress=ProgressBar(f"estimate {scenario.name}", show_progress),
                        n_snapshots=60 if animate else 6, fix_period=fix_period)

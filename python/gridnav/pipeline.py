@@ -155,6 +155,12 @@ class EstimatorConfig:
             raise ValueError(f"max_latency_s ({self.max_latency_s} s) must be >= max_imu_gap_s "
                              f"({self.max_imu_gap_s} s): a DVL sample inside an accepted IMU gap must be "
                              "allowed to wait for the heading after it")
+        if not (math.isfinite(self.module_ratio) and self.module_ratio > 1.0):
+            raise ValueError(f"module_ratio must be a finite number > 1 (the spacing ratio of successive "
+                             f"modules; Stensola et al. 2012: about 1.42), got {self.module_ratio!r}")
+        if not math.isfinite(self.module_orientation_step):
+            raise ValueError(f"module_orientation_step must be a finite number (rad), got "
+                             f"{self.module_orientation_step!r}")
         pos = np.asarray(self.initial_position, dtype=float)
         if pos.shape != (2,) or not np.all(np.isfinite(pos)):
             raise ValueError(f"initial_position must be 2 finite numbers (m), got {self.initial_position!r}")
@@ -200,10 +206,18 @@ class EstimatorConfig:
         return [(1.0 / s, self.beta + m * self.module_orientation_step, self.nx, self.ny)
                 for m, s in enumerate(spacings)]
 
+    def first_module_gain(self) -> tuple:
+        """(alpha, beta) of module 0, the only one for modules == 1 or a one-spacing list (where
+        alpha = 1 / that spacing, not the alpha field)."""
+        specs = self.module_specs()
+        return (specs[0][0], specs[0][1]) if specs else (self.alpha, self.beta)
+
     def make_integrator(self) -> PathIntegrator:
+        """The integrator of module 0 as the estimator builds it (its gain: first_module_gain)."""
         network = GridCellNetwork(nx=self.nx, ny=self.ny, I=self.I, T=self.T, sigma=self.sigma, tau=self.tau,
                                   metric=self.metric, method=self.method, seed=self.seed)
-        return PathIntegrator(network, alpha=self.alpha, beta=self.beta, gamma=self.gamma,
+        alpha, beta = self.first_module_gain()
+        return PathIntegrator(network, alpha=alpha, beta=beta, gamma=self.gamma,
                               settle_steps=self.settle_steps, max_shift=self.max_shift,
                               settle_tolerance=self.settle_tolerance, max_settle_steps=self.max_settle_steps)
 

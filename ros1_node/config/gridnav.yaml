@@ -87,7 +87,8 @@ tf_source: grid
 # Odometry is published once per processed DVL sample (the DVL rate, like `gridnav replay`);
 # there is no rate to set for it. Outputs a late fix revised are not published again.
 # Network activity image ~activity (sensor_msgs/Image, height ny, width nx, row iy, column
-# ix; with M grid modules width M * nx, the modules side by side, the finest first;
+# ix; with M grid modules width M * nx, the modules side by side in the order of estimator/modules
+# (the finest first for an integer);
 # header.frame_id "gridnav_sheet", a fixed name, not a tf frame): rate in Hz (wall clock;
 # 0 = off; published only while someone subscribes).
 activity_image_rate: 2.0

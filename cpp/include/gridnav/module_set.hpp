@@ -42,6 +42,9 @@ struct ModuleSetParams {
                                                  double orientation_step = 7.0 * 3.14159265358979323846 / 180.0,
                                                  int nx = 30, int ny = 30);
   void validate() const;  ///< std::invalid_argument naming the parameter
+  /// phase_tolerance in (0, 0.5) and decode_range_m finite and > 0 (part of validate; also
+  /// checked with a single module, which does not decode).
+  void validate_decoding() const;
 };
 
 class ModuleSet {

@@ -12,7 +12,9 @@
 // the candidate with the smallest sum of squared residuals wins.  Two positions further apart
 // than the unambiguous range cannot be told apart; inside it, a candidate whose largest residual
 // is below the tolerance is the only one (the range is defined by that tolerance, see
-// unambiguous_range), which lets a warm start skip the search (decode_near).
+// unambiguous_range), which lets a warm start skip the search (decode_near).  A search square
+// larger than the range can hold a second consistent candidate: the decode is then ambiguous,
+// and not confident.
 // Fiete, Burak and Brookings (2008); Mathis, Herz and Stemmler (2012).  See docs/model.md.
 #pragma once
 
@@ -35,7 +37,10 @@ struct PhaseDecode {
   double sum_squares = 0.0;   ///< sum_m |r_m|^2 at d
   double runner_up = 0.0;     ///< sum of squares of the best candidate elsewhere (inf: none)
   int candidates = 0;         ///< candidates evaluated (1: the warm start was enough)
-  bool confident = false;     ///< max_residual below the tolerance
+  /// Global search only: another position, more than half the finest spacing away, is also
+  /// consistent within the tolerance (the searched square is larger than the unambiguous range).
+  bool ambiguous = false;
+  bool confident = false;  ///< max_residual below the tolerance, and not ambiguous
 };
 
 class PhaseDecoder {
@@ -46,9 +51,13 @@ class PhaseDecoder {
 
   /// Global search (see the file comment).  deltas[m]: phase change of module m, sheet units.
   PhaseDecode decode(const std::vector<Eigen::Vector2d>& deltas) const;
-  /// From a hint (m, e.g. the last decode plus the motion since): refined there first, and
-  /// accepted without a search if its largest residual is below half the tolerance (also beyond
-  /// the searched square: the track continues where the code alone repeats); else decode().
+  /// The same search in the square of side search_side centred on `center` (m, a displacement
+  /// from the anchor) instead of the anchor.
+  PhaseDecode decode_around(const std::vector<Eigen::Vector2d>& deltas, const Eigen::Vector2d& center) const;
+  /// From a hint (m, a displacement from the anchor, e.g. the last decode plus the motion since):
+  /// refined there first, and accepted without a search if it is consistent (largest residual
+  /// below the tolerance; also beyond the searched square: the track continues where the code
+  /// alone repeats); else decode_around(hint).
   PhaseDecode decode_near(const std::vector<Eigen::Vector2d>& deltas, const Eigen::Vector2d& hint) const;
 
   /// The largest residual (sheet units) of the modules at displacement d.

@@ -64,7 +64,11 @@ void EstimatorParams::validate() const {
   require_non_negative(fix_delay_window_s, "fix_delay_window_s", "s");
   require_non_negative(grid_process_noise, "grid_process_noise", "m^2/s");
   require_positive(default_depth_std, "default_depth_std", "m");
-  if (!modules.empty()) module_set().validate();
+  if (!modules.empty()) {
+    module_set().validate();
+  } else {
+    module_set().validate_decoding();
+  }
   // Several modules: their cells are numbered one module after the other (module 0 first).
   int cells = 0;
   for (const ModuleSpec& m : module_set().modules) cells += m.nx * m.ny;

@@ -373,6 +373,10 @@ def bag_info(path) -> dict:
             command += f" --truth-topic {q(chosen['truth'])}"
     for topic in fix_topics:
         command += f" --fix-topic {q(topic)}"
+    navsat = [t for t in fix_topics if types[t] == rosmsg.NAVSATFIX]
+    mixed = bool(navsat) and len(navsat) < len(fix_topics)
+    if mixed:  # NavSatFix and pose fixes: only the world frame's origin puts both in one frame
+        command += " --datum LAT,LON"
     if depth_topic:
         command += f" --depth-topic {q(depth_topic)}"
     notes = list(chosen["notes"])
@@ -380,6 +384,11 @@ def bag_info(path) -> dict:
         notes.append(f"suggested fix topics (by type): {', '.join(fix_topics)}; check that they are "
                      "measurements (USBL, GPS), not estimates; PoseStamped / PointStamped fixes get "
                      f"--fix-std (default {DEFAULT_FIX_STD:g} m)")
+    if mixed:
+        notes.append(f"fixes from NavSatFix ({', '.join(navsat)}) and from poses "
+                     f"({', '.join(t for t in fix_topics if t not in navsat)}): replace LAT,LON in the suggested "
+                     "command by the geodetic origin of the poses' world frame (for a bag from `gridnav simulate`, "
+                     "the scenario's datum_lat_deg, datum_lon_deg), else the two kinds disagree")
     if len(depth_cands) > 1:
         notes.append(f"several depth candidates, none suggested: {', '.join(depth_cands)}")
     return {"path": str(path), "start_s": start, "end_s": end,

@@ -261,6 +261,7 @@ class GridnavNode:
         t, fell_back = self._stamp_of(msg, now_ns)
         s = self.settings
         with self._lock:
+            self._reset_on_new_playback(self.fix_monitors[topic], t, now_s)  # before the datum is used
             try:
                 conv = inputs.convert_fix(msg, type_name, t, topic, s.frames, s.fix_std, self._datum)
             except (ValueError, AttributeError) as err:
@@ -685,9 +686,13 @@ def main(argv: Optional[List[str]] = None) -> int:
         settings = NodeSettings.from_params(rospy.get_param("~", {}))
         node = GridnavNode(settings)
     except (ValueError, TypeError, RuntimeError) as err:
-        rospy.logfatal("%s: bad parameter, not starting: %s", rospy.get_name(), err)
+        rospy.logfatal("%s: bad parameter, not starting: %s (parameters stay on the parameter server after the "
+                       "node exits: set the value again, or `rosparam delete %s` to start from the defaults)",
+                       rospy.get_name(), err, rospy.get_name())
         rospy.signal_shutdown("bad parameter")
         return 2
-    rospy.loginfo("%s: started, %r", rospy.get_name(), node)
+    with node._lock:  # the callbacks are live: the estimator is read under the lock
+        text = repr(node)
+    rospy.loginfo("%s: started, %s", rospy.get_name(), text)
     rospy.spin()
     return 0

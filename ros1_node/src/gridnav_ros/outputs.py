@@ -150,7 +150,7 @@ def transform(odom: Odometry) -> TransformStamped:
 def activity_image(activity, t: float, encoding: str) -> Image:
     """sensor_msgs/Image of the network activity: one (ny, nx) sheet (image row iy, column ix),
     or a list of M module sheets side by side (height ny, width M * nx; module m in columns
-    m * nx to (m + 1) * nx - 1, the finest module first).
+    m * nx to (m + 1) * nx - 1, in the order of the estimator's modules).
 
     "mono8": each sheet scaled so its maximum is 255 (all zero if a sheet is silent);
     "32FC1": the activity itself (non-negative, each sheet sums to 1), little-endian float32.

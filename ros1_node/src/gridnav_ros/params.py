@@ -95,9 +95,13 @@ def _check_type(name: str, value: Any, kind: type) -> Any:
         return value
     if kind is StrList:
         if not isinstance(value, (list, tuple)) or not all(isinstance(v, str) for v in value):
-            raise ValueError(f"parameter ~{name} must be a list of strings, got {value!r}")
+            raise ValueError(f"parameter ~{name} must be a list of strings (YAML, e.g. "
+                             f"_{name}:=\"[/usbl/pose, /gps/fix]\"), got {value!r}")
         return tuple(value)
     if kind is NumberList:
+        if not isinstance(value, (list, tuple)):
+            raise ValueError(f"parameter ~{name} must be a list of numbers (YAML, e.g. "
+                             f"_{name}:=\"[47.6062, -122.349]\"), got {value!r}")
         return tuple(_number_list(name, value))
     raise TypeError(kind)
 
@@ -146,8 +150,8 @@ def _estimator_value(key: str, value: Any) -> Any:
             return value
         if isinstance(value, (list, tuple)) and value:
             return tuple(_number_list(name, value))
-        raise ValueError(f"parameter ~{name} must be an integer >= 1 (modules) or a list of grid "
-                         f"spacings in metres, got {value!r}")
+        raise ValueError(f"parameter ~{name} must be an integer in [1, 12] (how many modules) or a list of "
+                         f"grid spacings in metres such as [1.0, 1.41, 2.0], got {value!r}")
     default = getattr(_ESTIMATOR_DEFAULTS, key)
     return _check_type(name, value, type(default))
 

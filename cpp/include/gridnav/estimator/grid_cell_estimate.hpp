@@ -73,7 +73,7 @@ class GridCellEstimate {
   }
   /// m, ENU: the integrated position (one module) or the phase-decoded one (several).
   const Eigen::Vector2d& position() const { return modules_.size() > 1 ? decoded_ : modules_.module(0).position(); }
-  /// The first (finest) module's integrator and network.
+  /// Module 0's integrator and network (the finest for modules = M; the first of a spacing list).
   PathIntegrator& integrator() { return modules_.module(0); }
   const PathIntegrator& integrator() const { return modules_.module(0); }
   const GridCellNetwork& network() const { return *modules_.module(0).network(); }

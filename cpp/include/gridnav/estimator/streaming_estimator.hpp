@@ -147,8 +147,8 @@ class StreamingEstimator {
   const Ekf* ekf() const { return core_.ekf ? &core_.ekf->filter() : nullptr; }
   /// The fusion, or nullptr when params().fusion is false.
   const GridKalmanFusion* fusion() const { return core_.fusion ? &*core_.fusion : nullptr; }
-  /// The current activity of one of the grid-cell estimate's modules (0: the finest, the only one
-  /// by default) as (ny x nx), row iy, column ix.
+  /// The current activity of one of the grid-cell estimate's modules (in the order of the modules:
+  /// 0 is the finest for modules = M, the only one by default) as (ny x nx), row iy, column ix.
   Eigen::MatrixXd activity_grid(int module = 0) const;
   int module_count() const { return core_.grid.modules().size(); }
 
