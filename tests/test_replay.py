@@ -124,7 +124,15 @@ def test_simulate_cli_writes_bag_and_csv(tmp_path):
     header = (out / "trajectory.csv").read_text().splitlines()[0]
     assert header == "t,grid_x,grid_y,ekf_x,ekf_y,dr_x,dr_y,ref_x,ref_y,fusion_x,fusion_y,z,gap"
     assert bag.stat().st_size > 0
+    # ROS time 0 means "unset": the bag starts at 1000 s, so no stamp is replaced on reading.
+    log = read_bag(bag)
+    assert log.dvl.t[0] == pytest.approx(1000.0) and "zero header stamp" not in " ".join(log.report["notes"])
     replay = tmp_path / "replay"
+    assert cli.main(["replay", str(bag), "-o", str(replay), "-q", "--param", "modules=3"]) == 0
+    summary = json.loads((replay / "summary.json").read_text())
+    assert summary["config"]["modules"] == 3  # what the estimators ran with is recorded
+    assert "estimator parameters other than the defaults: " in (replay / "report.md").read_text()
+    assert "modules=3" in (replay / "report.md").read_text()
     assert cli.main(["replay", str(bag), "-o", str(replay), "-q"]) == 0
     doc = json.loads((replay / "metrics.json").read_text())
     direct = json.loads((out / "metrics.json").read_text())["circle"]

@@ -1085,23 +1085,26 @@ def test_node_with_fixes_and_depth_matches_offline_replay_and_takes_an_initial_p
     pub = graph.start("initialpose", ["rostopic", "pub", "-1", "/initialpose",
                                       "geometry_msgs/PoseWithCovarianceStamped", pose])
     graph.wait_until(lambda: pub.poll() is not None, 30.0, "rostopic pub -1 /initialpose")
-    graph.wait_until(lambda: _estimator_values(_records(out), "gridnav_fixes").get("initial_poses") == "1", 10.0,
-                     "the initial pose to be taken")
-    n_before = count("/gridnav_fixes/grid/odom")
+    graph.wait_until(lambda: all(_estimator_values(_records(out), n).get("initial_poses") == "1"
+                                 for n in SURVEY_NODES), 10.0, "the initial pose to be taken")
+    n_before = {n: count(f"/{n}/grid/odom") for n in SURVEY_NODES}
     circle_bag, circle_expected = played_bag
     circle = circle_expected["/dvl/twist"][0]
-    replay = run_log(read_bag(circle_bag, dvl_topic="/dvl/twist", imu_topic="/imu/data"),
-                     dataclasses.replace(CONFIG, initial_position=(10.0, 20.0), initial_position_std=0.5,
-                                         initial_z=-5.0))
+    circle_log = read_bag(circle_bag, dvl_topic="/dvl/twist", imu_topic="/imu/data")
+    at_pose = dataclasses.replace(CONFIG, initial_position=(10.0, 20.0), initial_position_std=0.5, initial_z=-5.0)
+    replays = {"gridnav_fixes": run_log(circle_log, at_pose),
+               "gridnav_modules": run_log(circle_log, dataclasses.replace(at_pose, modules=3))}
     player = graph.start("play_circle", ["rosbag", "play", "-q", "--wait-for-subscribers", "-d", "1", "-r", PLAY_RATE,
                                          "--queue", 1000, circle_bag, "--topics", "/dvl/twist", "/imu/data"])
     graph.wait_until(lambda: player.poll() is not None, 90.0, "rosbag play of the circle to finish")
     assert player.returncode == 0, graph.logs()
-    graph.wait_until(lambda: count("/gridnav_fixes/grid/odom") >= n_before + len(circle.t), 20.0, "circle outputs")
-    grid = [r["msg"] for r in _records(out) if r["topic"] == "/gridnav_fixes/grid/odom"][n_before:]
-    xy = _xy(grid)
-    assert len(grid) == len(replay.t) and np.max(np.abs(xy - replay.grid_xy)) <= 1e-6
-    np.testing.assert_allclose(xy - [10.0, 20.0], circle.grid_xy, atol=1e-6)  # the same path, moved
-    cov0 = np.array(grid[0]["pose"]["covariance"]).reshape(6, 6)
-    assert cov0[0, 0] >= 0.25 and grid[0]["pose"]["pose"]["position"]["z"] == pytest.approx(-5.0, abs=0.01)
-    assert _estimator_values(_records(out), "gridnav_fixes")["estimator_resets"] == "1"
+    graph.wait_until(lambda: all(count(f"/{n}/grid/odom") >= n_before[n] + len(circle.t) for n in SURVEY_NODES),
+                     20.0, "circle outputs")
+    for node, replay in replays.items():
+        grid = [r["msg"] for r in _records(out) if r["topic"] == f"/{node}/grid/odom"][n_before[node]:]
+        xy = _xy(grid)
+        assert len(grid) == len(replay.t) and np.max(np.abs(xy - replay.grid_xy)) <= 1e-6, node
+        np.testing.assert_allclose(xy - [10.0, 20.0], circle.grid_xy, atol=0.01)  # the same path, moved
+        cov0 = np.array(grid[0]["pose"]["covariance"]).reshape(6, 6)
+        assert cov0[0, 0] >= 0.25 and grid[0]["pose"]["pose"]["position"]["z"] == pytest.approx(-5.0, abs=0.01)
+        assert _estimator_values(_records(out), node)["estimator_resets"] == "1"

@@ -262,7 +262,8 @@ def _write_run(folder: Path, run, log, record, path: Path, tum: bool = False) ->
         files += write_run_tum(folder, run.result, log.truth)
     summary = {"log": display_path(path), "run_name": record.name, "reader": log.report,
                "warnings": list(record.warnings),
-               "estimator": {k: v for k, v in run.result.stats.items() if k != "reader"}}
+               "estimator": {k: v for k, v in run.result.stats.items() if k != "reader"},
+               "config": run.config.to_dict() if run.config is not None else None}
     files.append(write_json(folder / "summary.json", summary, default=str))
     return files
 

@@ -63,6 +63,8 @@ class RunOutput:
     fixes: Optional[PositionFixes] = None
     fix_used: Optional[np.ndarray] = None
     reference: str = ""
+    #: The configuration the estimators ran with (the start aligned to the reference or first fix).
+    config: Optional[EstimatorConfig] = None
 
     def fix_table(self) -> dict:
         """The columns of fixes.csv (gridnav.fixes.fix_table)."""
@@ -147,7 +149,7 @@ def evaluate(log: SensorLog, config: Optional[EstimatorConfig] = None, align_to_
     entry = gm.summarize_run(summary)
     if not config.ekf:
         entry.pop("ekf", None)
-    return RunOutput(name=log.name, result=result, summary=summary, entry=entry, fixes=all_fixes,
+    return RunOutput(name=log.name, result=result, summary=summary, entry=entry, fixes=all_fixes, config=config,
                      fix_used=used if all_fixes is not None else None, reference=reference)
 
 
@@ -278,11 +280,21 @@ def _far_withheld(run: RunOutput) -> int:
     return int(np.count_nonzero(nearest > OUTLIER_SIGMA * std))
 
 
+def config_differences(config: EstimatorConfig) -> List[str]:
+    """'name=value' for every field of config that differs from EstimatorConfig()'s default."""
+    defaults = EstimatorConfig().to_dict()
+    return [f"{k}={v!r}" for k, v in config.to_dict().items() if v != defaults[k]]
+
+
 def _stats_notes(run: RunOutput) -> List[str]:
     s = run.result.stats
     notes = [f"{run.name}: {s['dvl_received']} DVL samples, {s['dvl_integrated']} integrated, "
              f"{s['dvl_invalid']} invalid (skipped), {s['dvl_gaps']} gaps > max_gap_s not bridged, "
              f"{s['dvl_before_heading'] + s['dvl_no_heading']} without heading; {s['imu_received']} heading samples."]
+    if run.config is not None:
+        changed = config_differences(run.config)
+        notes.append(f"{run.name}: estimator parameters other than the defaults: "
+                     + (", ".join(changed) if changed else "none"))
     if run.fixes is not None:
         withheld = int(np.count_nonzero(~run.fix_used))
         notes.append(f"{run.name}: {len(run.fixes)} position fixes, {len(run.fixes) - withheld} fed to the "

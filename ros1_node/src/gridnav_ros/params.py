@@ -372,7 +372,9 @@ class NodeSettings:
 
     def __repr__(self) -> str:
         extra = "".join([f", fixes={list(self.fix_topics)}" if self.fix_topics else "",
-                         f", depth={self.depth_topic}" if self.depth_topic else ""])
+                         f", datum={list(self.datum)}" if self.datum else "",
+                         f", depth={self.depth_topic}" if self.depth_topic else "",
+                         f", modules={self.estimator.modules!r}" if self.estimator.modules != 1 else ""])
         return (f"NodeSettings(dvl={self.dvl_topic} [{self.dvl_type}], imu={self.imu_topic}{extra}, "
                 f"frames=({self.frames.describe()}), ekf={self.estimator.ekf}, fusion={self.estimator.fusion}, "
                 f"tf={'off' if not self.publish_tf else self.tf_source})")
