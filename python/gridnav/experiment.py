@@ -219,7 +219,9 @@ def write_run_artefacts(out_dir: Path, run: RunOutput, log: SensorLog, tank=None
     else:
         files.append(plots.plot_trajectories(out_dir / f"{prefix}_trajectories.png", r.t, r.dr_xy,
                                              {k: v for k, v in estimates.items() if k != "dead reckoning"},
-                                             tank=tank, title=f"{run.name}: estimates (reference: dead reckoning)",
+                                             tank=tank, title=f"{run.name}: estimates against dead reckoning"
+                                             + (" (metrics: at the withheld fixes)"
+                                                if run.reference == "withheld fixes" else " (no reference)"),
                                              reference_label="dead reckoning", fixes=marks, fixes_by="grid cells"))
     if run.reference:
         t_err, errors = gm.error_series(run.summary)
