@@ -56,8 +56,9 @@ spacings (m, one per module; the grid spacing of module m is 1 / alpha_m) with o
 beta + m * orientation_step (rad), each on an nx x ny sheet; network parameters (I, T, sigma,
 tau, noise_std, seed: module m gets seed + m) and settling as GridCellNetwork / PathIntegrator;
 phase_tolerance (sheet units) and decode_range_m (m, the side of the square searched around the
-anchor) for the decoder.  The modules are anchored at `position` (m, ENU).  Not thread-safe;
-update_many releases the GIL.
+anchor, or around the hint by decode_near) for the decoder.  The modules are anchored at
+`position` (m, ENU).  Not thread-safe; update_many releases the GIL and runs module by module
+(each through all rows while its network is in cache; the same result as row by row).
 )doc";
 
 }  // namespace
@@ -108,7 +109,7 @@ void bind_modules(py::module_& m) {
               if (!v.row(k).allFinite() || !(std::isfinite(steps[k]) && steps[k] >= 0.0))
                 throw py::value_error("row " + std::to_string(k) + ": velocities and dt must be finite, dt >= 0");
             py::gil_scoped_release release;
-            for (py::ssize_t k = 0; k < n; ++k) s.update(v(k, 0), v(k, 1), steps[k]);
+            s.update_many(v, steps);
           },
           py::arg("velocities"), py::arg("dt"),
           "Rows of world velocities (n, 2) m/s with dt (n,) or scalar s into every module, in C++ without the GIL.")

@@ -103,6 +103,20 @@ def test_bad_module_parameters_raise_value_errors_naming_them(kwargs, match):
         GridModules(**kwargs)
 
 
+def test_update_many_runs_module_by_module_with_the_result_of_row_by_row_updates():
+    rng = np.random.default_rng(4)
+    v = rng.normal(0.0, 0.3, (200, 2))
+    dt = rng.uniform(0.05, 0.15, 200)
+    batch = GridModules(spacings=[1.0, 1.5, 2.2], nx=16, ny=16, noise_std=0.2, seed=3)
+    rows = GridModules(spacings=[1.0, 1.5, 2.2], nx=16, ny=16, noise_std=0.2, seed=3)
+    batch.update_many(v, dt)
+    for k in range(len(v)):
+        rows.update_many(v[k:k + 1], dt[k])
+    for m in range(3):  # bit for bit: the modules are independent, each with its own noise stream
+        np.testing.assert_array_equal(batch.module(m).network.activity, rows.module(m).network.activity)
+        np.testing.assert_array_equal(batch.module(m).position, rows.module(m).position)
+
+
 def test_bad_range_and_spacing_arguments_raise_value_errors():
     with pytest.raises(ValueError, match="search_limit must be finite and > 0"):
         GridModules.unambiguous_range([1.0, 1.5], search_limit=float("nan"))

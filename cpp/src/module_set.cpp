@@ -110,6 +110,13 @@ void ModuleSet::update(double vx, double vy, double dt) {
   for (auto& m : modules_) m->update(vx, vy, dt);
 }
 
+void ModuleSet::update_many(
+    const Eigen::Ref<const Eigen::Matrix<double, Eigen::Dynamic, 2, Eigen::RowMajor>>& velocities,
+    const Eigen::Ref<const Eigen::VectorXd>& dt) {
+  for (auto& m : modules_)
+    for (Eigen::Index k = 0; k < velocities.rows(); ++k) m->update(velocities(k, 0), velocities(k, 1), dt[k]);
+}
+
 void ModuleSet::shift(const Eigen::Vector2d& dx) {
   for (auto& m : modules_) m->shift(dx);
 }

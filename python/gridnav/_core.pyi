@@ -1368,8 +1368,9 @@ class GridModules:
     beta + m * orientation_step (rad), each on an nx x ny sheet; network parameters (I, T, sigma,
     tau, noise_std, seed: module m gets seed + m) and settling as GridCellNetwork / PathIntegrator;
     phase_tolerance (sheet units) and decode_range_m (m, the side of the square searched around the
-    anchor) for the decoder.  The modules are anchored at `position` (m, ENU).  Not thread-safe;
-    update_many releases the GIL.
+    anchor, or around the hint by decode_near) for the decoder.  The modules are anchored at
+    `position` (m, ENU).  Not thread-safe; update_many releases the GIL and runs module by module
+    (each through all rows while its network is in cache; the same result as row by row).
     """
     @staticmethod
     def default_spacings(M: typing.SupportsInt | typing.SupportsIndex, finest: typing.SupportsFloat | typing.SupportsIndex = 1.0) -> list[float]:

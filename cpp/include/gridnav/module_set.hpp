@@ -57,6 +57,11 @@ class ModuleSet {
 
   /// The same world velocity (m/s, ENU) over dt (s) into every module (PathIntegrator::update).
   void update(double vx, double vy, double dt);
+  /// update() for every row k of velocities (n x 2, m/s) with dt[k] (s), module by module: each
+  /// module runs the whole sequence while its network is in cache (the modules are independent,
+  /// so the result is that of n update() calls). Inputs must be finite, dt >= 0 (not checked).
+  void update_many(const Eigen::Ref<const Eigen::Matrix<double, Eigen::Dynamic, 2, Eigen::RowMajor>>& velocities,
+                   const Eigen::Ref<const Eigen::VectorXd>& dt);
   /// Every module's bump and integrated position moved by dx (m), PathIntegrator::shift: a
   /// place-cell correction.
   void shift(const Eigen::Vector2d& dx);
