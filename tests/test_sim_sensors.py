@@ -364,6 +364,7 @@ def test_parameter_docs_list_every_parameter():
 def test_simulate_bag_round_trip(tmp_path):
     from rosbags.rosbag1 import Reader
     from gridnav import cli
+    from gridnav.experiment import BAG_START_S
     from gridnav.io import read_bag
     from gridnav.io.bag_types import make_typestore
 
@@ -371,7 +372,9 @@ def test_simulate_bag_round_trip(tmp_path):
     bag = tmp_path / "run.bag"
     assert cli.main(["simulate", str(scenario), "-o", str(tmp_path / "out"), "--bag", str(bag),
                      "-q"]) == 0
-    log = simulate(load_scenario(str(scenario)))  # the same run (deterministic)
+    # The same run (deterministic), as the bag has it: from BAG_START_S (ROS time 0 means unset).
+    log = simulate(load_scenario(str(scenario))).shifted(BAG_START_S)
+    assert BAG_START_S == 1000.0
     f, src = log.fixes, np.array(log.fixes.source)
     usbl, gps = np.flatnonzero(src == "usbl"), np.flatnonzero(src == "gps")
     assert len(usbl) > 100 and len(gps) > 20

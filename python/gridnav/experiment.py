@@ -293,10 +293,6 @@ def _stats_notes(run: RunOutput) -> List[str]:
     notes = [f"{run.name}: {s['dvl_received']} DVL samples, {s['dvl_integrated']} integrated, "
              f"{s['dvl_invalid']} invalid (skipped), {s['dvl_gaps']} gaps > max_gap_s not bridged, "
              f"{s['dvl_before_heading'] + s['dvl_no_heading']} without heading; {s['imu_received']} heading samples."]
-    if run.config is not None:
-        changed = config_differences(run.config)
-        notes.append(f"{run.name}: estimator parameters other than the defaults: "
-                     + (", ".join(changed) if changed else "none"))
     if run.fixes is not None:
         withheld = int(np.count_nonzero(~run.fix_used))
         notes.append(f"{run.name}: {len(run.fixes)} position fixes, {len(run.fixes) - withheld} fed to the "
@@ -310,6 +306,10 @@ def _stats_notes(run: RunOutput) -> List[str]:
                              "they are part of the reference and dominate max_error_m.")
     elif run.reference:
         notes.append(f"{run.name}: reference of the metrics: {run.reference}.")
+    if run.config is not None:  # last: replay prints the first two notes of each run
+        changed = config_differences(run.config)
+        notes.append(f"{run.name}: estimator parameters other than the defaults: "
+                     + (", ".join(changed) if changed else "none"))
     return notes
 
 
