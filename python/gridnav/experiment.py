@@ -250,8 +250,10 @@ def write_run_artefacts(out_dir: Path, run: RunOutput, log: SensorLog, tank=None
         times = np.array([s[0] for s in r.snapshots]) - r.t[0]
         acts = np.stack([s[1] for s in r.snapshots])
         shown = np.unique(np.linspace(0, len(times) - 1, min(6, len(times))).round().astype(int))
+        n_modules = len(r.config.module_specs()) if r.config is not None else 0
+        which = f" (module 0 of {n_modules})" if n_modules > 1 else ""
         files.append(plots.plot_activity_snapshots(out_dir / f"{prefix}_activity.png", times[shown], acts[shown],
-                                                   None, title=f"{run.name}: grid-cell activity"))
+                                                   None, title=f"{run.name}: grid-cell activity{which}"))
         if animate:
             gif = plots.animate_activity(out_dir / f"{prefix}_activity.gif", times, acts,
                                          title=f"{run.name}: grid-cell activity")
