@@ -156,10 +156,7 @@ def test_mounting_parameters_accept_strings_and_lists():
 
 @pytest.fixture(scope="module")
 def sim_log():
-    log = simulate(load_scenario("circle", {"duration_s": 20}), seed=1)
-    for samples in (log.dvl, log.imu, log.truth):
-        samples.t = samples.t + T0
-    return log
+    return simulate(load_scenario("circle", {"duration_s": 20}), seed=1).shifted(T0)
 
 
 def _same(actual, desired):
@@ -205,17 +202,19 @@ def test_node_conversion_equals_the_bag_reader(sim_log, tmp_path):
     np.testing.assert_allclose(log.imu.yaw, sim_log.imu.yaw, atol=1e-9)
 
 
-@pytest.fixture(scope="module")
-def survey_log():
-    """2.5 min of the USBL survey (GPS at the surface, then USBL 0.3-2 s late, 10 Hz pressure),
-    with a rolling and pitching vehicle so that the attitude matters."""
-    log = simulate(load_scenario("survey_usbl", {"duration_s": 150}), seed=1)
-    for samples in (log.dvl, log.imu, log.truth, log.fixes, log.depth):
-        samples.t = samples.t + T0
-    log.fixes.arrival = log.fixes.arrival + T0
+def _rolling_survey(duration_s: float):
+    """The start of the USBL survey (GPS at the surface, then USBL 0.3-2 s late, 10 Hz pressure)
+    from T0, with a rolling and pitching vehicle so that the attitude matters."""
+    log = simulate(load_scenario("survey_usbl", {"duration_s": duration_s}), seed=1).shifted(T0)
     log.imu.roll = 0.2 * np.sin(0.5 * (log.imu.t - T0))
     log.imu.pitch = -0.15 * np.cos(0.3 * (log.imu.t - T0))
     return log
+
+
+@pytest.fixture(scope="module")
+def survey_log():
+    """2.5 min of the survey (see _rolling_survey)."""
+    return _rolling_survey(150)
 
 
 def _messages(path: Path, topics) -> dict:
@@ -970,13 +969,10 @@ def _in_flight(res, log, margin: float = 1.0) -> np.ndarray:
 
 
 @pytest.fixture(scope="module")
-def survey_bag(survey_log, tmp_path_factory):
+def survey_bag(tmp_path_factory):
     """A 100 s piece of the survey as a bag (GPS at the surface, then USBL, pressure), and the
     offline replay of each survey node's configuration."""
-    log = simulate(load_scenario("survey_usbl", {"duration_s": 100}), seed=1)
-    for samples in (log.dvl, log.imu, log.truth, log.fixes, log.depth):
-        samples.t = samples.t + T0
-    log.fixes.arrival = log.fixes.arrival + T0
+    log = _rolling_survey(100)
     # The pressure sensor ticks between DVL pings (unsynchronized sensors): a depth sample
     # stamped with a DVL sample's own stamp races it through the node's two callback threads.
     log.depth.t = log.depth.t + 0.05
@@ -986,8 +982,6 @@ def survey_bag(survey_log, tmp_path_factory):
     keep = f.arrival < log.dvl.t[-1] - 6.0
     log.fixes = PositionFixes(t=f.t[keep], xyz=f.xyz[keep], cov=f.cov[keep], arrival=f.arrival[keep],
                               source=[src for src, k in zip(f.source, keep) if k])
-    log.imu.roll = 0.2 * np.sin(0.5 * (log.imu.t - T0))
-    log.imu.pitch = -0.15 * np.cos(0.3 * (log.imu.t - T0))
     path = write_bag(log, tmp_path_factory.mktemp("survey") / "survey.bag")
     read = read_bag(path, dvl_topic="/dvl/twist", imu_topic="/imu/data", fix_topics=SURVEY_FIX_TOPICS,
                     depth_topic="/pressure")

@@ -116,35 +116,38 @@ PhaseDecode PhaseDecoder::decode_around(const std::vector<Eigen::Vector2d>& delt
   if (deltas.size() != modules_.size())
     throw std::invalid_argument("decode: " + std::to_string(deltas.size()) + " phases for " +
                                 std::to_string(modules_.size()) + " modules");
+  struct Candidate {
+    Eigen::Vector2d d;
+    double sum_squares, worst;
+  };
+  std::vector<Candidate> found;
+  for_each_image(modules_[0].sheet_from_world, world_from_sheet_[0], deltas[static_cast<std::size_t>(order_[0])],
+                 0.5 * search_side_, center, [&](const Eigen::Vector2d& start) {
+                   Candidate c{refine(deltas, start), 0.0, 0.0};
+                   c.sum_squares = sum_squares(deltas, c.d, &c.worst);
+                   found.push_back(c);
+                 });
   PhaseDecode best;
   best.sum_squares = kInf;
   best.runner_up = kInf;
+  best.candidates = static_cast<int>(found.size());
+  for (const Candidate& c : found) {
+    if (c.sum_squares < best.sum_squares) {
+      best.sum_squares = c.sum_squares;
+      best.displacement = c.d;
+      best.max_residual = c.worst;
+    }
+  }
+  // Elsewhere (more than half the finest spacing from the best): the best there is runner_up,
+  // and a consistent one there means the square holds an alias of the code (it is larger than
+  // the unambiguous range): the phases alone cannot tell which is right.
   const double finest_spacing = 1.0 / modules_.back().alpha;
-  int candidates = 0;
-  std::vector<Eigen::Vector2d> consistent;  // every candidate within the tolerance
-  for_each_image(modules_[0].sheet_from_world, world_from_sheet_[0], deltas[static_cast<std::size_t>(order_[0])],
-                 0.5 * search_side_, center, [&](const Eigen::Vector2d& start) {
-                   ++candidates;
-                   const Eigen::Vector2d d = refine(deltas, start);
-                   double worst = 0.0;
-                   const double ss = sum_squares(deltas, d, &worst);
-                   if (worst < tolerance_) consistent.push_back(d);
-                   if (ss < best.sum_squares) {
-                     if ((d - best.displacement).norm() > 0.5 * finest_spacing) best.runner_up = best.sum_squares;
-                     best.sum_squares = ss;
-                     best.displacement = d;
-                     best.max_residual = worst;
-                   } else if (ss < best.runner_up && (d - best.displacement).norm() > 0.5 * finest_spacing) {
-                     best.runner_up = ss;
-                   }
-                 });
-  best.candidates = candidates;
-  // A second consistent position, distinct from the best, means the square holds an alias of the
-  // code (it is larger than the unambiguous range): the phases alone cannot tell which is right.
-  best.ambiguous = std::any_of(consistent.begin(), consistent.end(), [&](const Eigen::Vector2d& d) {
-    return (d - best.displacement).norm() > 0.5 * finest_spacing;
-  });
-  best.confident = candidates > 0 && best.max_residual < tolerance_ && !best.ambiguous;
+  for (const Candidate& c : found) {
+    if ((c.d - best.displacement).norm() <= 0.5 * finest_spacing) continue;
+    best.runner_up = std::min(best.runner_up, c.sum_squares);
+    best.ambiguous = best.ambiguous || c.worst < tolerance_;
+  }
+  best.confident = !found.empty() && best.max_residual < tolerance_ && !best.ambiguous;
   return best;
 }
 

@@ -117,15 +117,8 @@ def _cells(cells, size: int) -> np.ndarray:
     return arr.astype(np.int64)
 
 
-def record_integrator(integrator: PathIntegrator, velocities, dt, cells, t0: float = 0.0) -> ActivityRecord:
-    """Update `integrator` with each world velocity and record after each update.
-
-    velocities: (n, 2) m/s, world ENU; dt: (n,) or scalar, s >= 0 (dt = 0 leaves the network
-    untouched, as PathIntegrator.update does); cells: flat indices in [0, N); t0: s, the time
-    before the first sample. Returns an :class:`ActivityRecord` (t = t0 + cumsum(dt); position
-    the integrator's position after each update, activity (n, K)). The integrator (and its
-    network) is advanced.
-    """
+def _velocities_and_dt(velocities, dt) -> Tuple[np.ndarray, np.ndarray]:
+    """(v (n, 2) m/s, dt (n,) s) checked: finite, dt a scalar or one per row, >= 0."""
     v = np.asarray(velocities, dtype=float)
     if v.ndim != 2 or v.shape[1] != 2:
         raise ValueError(f"velocities must have shape (n, 2) (m/s), got {v.shape}")
@@ -137,6 +130,32 @@ def record_integrator(integrator: PathIntegrator, velocities, dt, cells, t0: flo
         raise ValueError("dt must be finite and >= 0 (s)")
     if not np.all(np.isfinite(v)):
         raise ValueError("velocities must be finite")
+    return v, np.array(d)
+
+
+def _integrator_record(integrator: PathIntegrator, cells: np.ndarray, t, position, activity, dt, origin,
+                       phase0, module: int = 0) -> ActivityRecord:
+    """An ActivityRecord of `cells` of one module's integrator (its network's cell positions and
+    gain); flat_offset = module * the sheet size."""
+    net = integrator.network
+    return ActivityRecord(t=t, position=position, activity=activity, dt=dt, cells=cells,
+                          cell_xy=net.cell_positions[cells], origin=np.asarray(origin, dtype=float),
+                          phase0=np.asarray(phase0, dtype=float), alpha=float(integrator.alpha),
+                          beta=float(integrator.beta), gamma=float(integrator.gamma), module=int(module),
+                          flat_offset=int(module) * int(net.size))
+
+
+def record_integrator(integrator: PathIntegrator, velocities, dt, cells, t0: float = 0.0) -> ActivityRecord:
+    """Update `integrator` with each world velocity and record after each update.
+
+    velocities: (n, 2) m/s, world ENU; dt: (n,) or scalar, s >= 0 (dt = 0 leaves the network
+    untouched, as PathIntegrator.update does); cells: flat indices in [0, N); t0: s, the time
+    before the first sample. Returns an :class:`ActivityRecord` (t = t0 + cumsum(dt); position
+    the integrator's position after each update, activity (n, K)). The integrator (and its
+    network) is advanced.
+    """
+    v, d = _velocities_and_dt(velocities, dt)
+    n = len(v)
     net = integrator.network
     idx = _cells(cells, net.size)
     origin, phase0 = np.array(integrator.position, dtype=float), np.array(integrator.phase, dtype=float)
@@ -146,9 +165,7 @@ def record_integrator(integrator: PathIntegrator, velocities, dt, cells, t0: flo
     for k in range(n):
         positions[k] = update(v[k, 0], v[k, 1], d[k])
         activity[k] = net.activity[idx]
-    return ActivityRecord(t=float(t0) + np.cumsum(d), position=positions, activity=activity, dt=np.array(d),
-                          cells=idx, cell_xy=net.cell_positions[idx], origin=origin, phase0=phase0,
-                          alpha=float(integrator.alpha), beta=float(integrator.beta), gamma=float(integrator.gamma))
+    return _integrator_record(integrator, idx, float(t0) + np.cumsum(d), positions, activity, d, origin, phase0)
 
 
 def _module_indices(modules, n_modules: int, name: str = "modules") -> List[int]:
@@ -167,17 +184,6 @@ def _module_indices(modules, n_modules: int, name: str = "modules") -> List[int]
     return [int(m) for m in values]
 
 
-def _module_record(gm: GridModules, m: int, cells: np.ndarray, t, position, activity, dt, origin,
-                   phase0) -> ActivityRecord:
-    integrator = gm.module(m)
-    net = integrator.network
-    return ActivityRecord(t=t, position=position, activity=activity, dt=dt, cells=cells,
-                          cell_xy=net.cell_positions[cells], origin=np.asarray(origin, dtype=float),
-                          phase0=np.asarray(phase0, dtype=float), alpha=float(integrator.alpha),
-                          beta=float(integrator.beta), gamma=float(integrator.gamma), module=int(m),
-                          flat_offset=int(m) * int(net.size))
-
-
 def record_modules(modules: GridModules, velocities, dt, cells, *, which=None, t0: float = 0.0
                    ) -> List[ActivityRecord]:
     """Update every module of `modules` with each world velocity and record chosen cells of some.
@@ -191,17 +197,8 @@ def record_modules(modules: GridModules, velocities, dt, cells, *, which=None, t
     gamma = 1/alpha_m), ``activity`` (n, K), ``module`` its index and ``flat_offset`` m nx ny.
     The modules (and their networks) are advanced.
     """
-    v = np.asarray(velocities, dtype=float)
-    if v.ndim != 2 or v.shape[1] != 2:
-        raise ValueError(f"velocities must have shape (n, 2) (m/s), got {v.shape}")
+    v, d = _velocities_and_dt(velocities, dt)
     n = len(v)
-    d = np.broadcast_to(np.asarray(dt, dtype=float), (n,)) if np.ndim(dt) == 0 else np.asarray(dt, dtype=float)
-    if d.shape != (n,):
-        raise ValueError(f"dt must be a scalar or have shape ({n},) (s), got {np.shape(dt)}")
-    if not (np.all(np.isfinite(d)) and np.all(d >= 0)):
-        raise ValueError("dt must be finite and >= 0 (s)")
-    if not np.all(np.isfinite(v)):
-        raise ValueError("velocities must be finite")
     chosen = _module_indices(which, int(modules.size), "which")
     integrators = [modules.module(m) for m in chosen]
     networks = [i.network for i in integrators]
@@ -217,7 +214,7 @@ def record_modules(modules: GridModules, velocities, dt, cells, *, which=None, t
             positions[j][k] = integrator.position
             activity[j][k] = net.activity[idx[j]]
     t = float(t0) + np.cumsum(d)
-    return [_module_record(modules, m, idx[j], t, positions[j], activity[j], np.array(d), origins[j], phases0[j])
+    return [_integrator_record(integrators[j], idx[j], t, positions[j], activity[j], d, origins[j], phases0[j], m)
             for j, m in enumerate(chosen)]
 
 
@@ -270,13 +267,9 @@ def replay_run(run, cells, config=None, *, module: int = 0) -> ActivityRecord:
                              "EstimatorConfig(record_cells=[...]) covering the cells asked for")
         columns = [recorded.index(c) for c in wanted]
         integrator = config.make_integrator()
-        net = integrator.network
-        origin = np.asarray(config.initial_position, dtype=float)
-        return ActivityRecord(t=t, position=np.asarray(run.grid_xy, float), activity=run.cell_activity[:, columns],
-                              dt=np.asarray(run.interval_dt, float), cells=wanted,
-                              cell_xy=net.cell_positions[wanted], origin=origin,
-                              phase0=np.array(integrator.phase, dtype=float), alpha=float(integrator.alpha),
-                              beta=float(integrator.beta), gamma=float(integrator.gamma))
+        return _integrator_record(integrator, wanted, t, np.asarray(run.grid_xy, float),
+                                  run.cell_activity[:, columns], np.asarray(run.interval_dt, float),
+                                  config.initial_position, np.array(integrator.phase, dtype=float))
     if run.interval_dt is None or run.interval_velocity is None:
         raise ValueError("run has no interval record (interval_dt, interval_velocity): it does not come from "
                          "gridnav.pipeline.run_log")
@@ -301,11 +294,12 @@ def _replay_module(run, cells, config, module, n_modules: int) -> ActivityRecord
                          f"{flat.tolist()}")
     columns = [recorded.index(int(c)) for c in flat]
     gm = config.make_modules()
-    return _module_record(gm, m, wanted, np.asarray(run.t, dtype=float), np.asarray(run.grid_xy, dtype=float),
-                          np.asarray(run.cell_activity, dtype=float)[:, columns],
-                          np.asarray(run.interval_dt if run.interval_dt is not None else np.r_[0.0, np.diff(run.t)],
-                                     dtype=float), np.asarray(config.initial_position, dtype=float),
-                          np.array(gm.module(m).phase, dtype=float))
+    integrator = gm.module(m)
+    return _integrator_record(integrator, wanted, np.asarray(run.t, dtype=float), np.asarray(run.grid_xy, dtype=float),
+                              np.asarray(run.cell_activity, dtype=float)[:, columns],
+                              np.asarray(run.interval_dt if run.interval_dt is not None
+                                         else np.r_[0.0, np.diff(run.t)], dtype=float),
+                              config.initial_position, np.array(integrator.phase, dtype=float), m)
 
 
 def random_walk(duration_s: float, dt: float = 0.1, *, box: Sequence[float] = (0.0, 6.0, 0.0, 6.0),

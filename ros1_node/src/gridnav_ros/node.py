@@ -207,32 +207,28 @@ class GridnavNode:
         return now.to_sec(), now.to_nsec()
 
     def _on_dvl_any(self, raw: rospy.AnyMsg) -> None:
-        header = getattr(raw, "_connection_header", None) or {}
-        type_name = header.get("type", "")
-        if type_name not in rosmsg.DVL_TYPES:
-            self._count("dvl_wrong_type")
-            self._log_throttled("dvl_type", rospy.logerr,
-                                f"{self.settings.dvl_topic} carries {type_name or 'an unknown type'}, "
-                                f"not a DVL type ({', '.join(rosmsg.DVL_TYPES)}); messages ignored")
-            return
-        try:
-            msg = class_from_connection(header)()
-            msg.deserialize(raw._buff)
-        except Exception as err:  # genpy raises DeserializationError, struct.error, ValueError
-            self._count("bad_messages")
-            self._log_throttled("dvl_decode", rospy.logerr,
-                                f"cannot decode a {type_name} message on {self.settings.dvl_topic}: {err}")
+        msg, type_name = self._decode_any(raw, self.settings.dvl_topic, "DVL", rosmsg.DVL_TYPES, "dvl_wrong_type")
+        if msg is None:
             return
         self._dvl_type_seen = type_name
         self._on_dvl(msg, type_name)
 
-    def _decode_any(self, raw: rospy.AnyMsg, topic: str, role: str, accepted) -> "tuple":
+    def _arrived(self, monitor: SensorMonitor, t: float, now: float, fell_back: bool) -> None:
+        """A message of monitor's topic stamped t arrived at ROS time now (lock held): a new
+        playback resets first; zero stamps are counted; the monitor notes it."""
+        self._reset_on_new_playback(monitor, t, now)
+        self.counters["zero_stamps"] += int(fell_back)
+        monitor.received(now, t)
+
+    def _decode_any(self, raw: rospy.AnyMsg, topic: str, role: str, accepted,
+                    wrong_type_counter: str = "input_wrong_type") -> "tuple":
         """(message, type name) of a message received as rospy.AnyMsg, or (None, type name) when
-        its type is not one of accepted or it cannot be decoded (counted, logged)."""
+        its type is not one of accepted (counted in wrong_type_counter) or it cannot be decoded
+        (bad_messages); both logged, throttled."""
         header = getattr(raw, "_connection_header", None) or {}
         type_name = header.get("type", "")
         if type_name not in accepted:
-            self._count("input_wrong_type")
+            self._count(wrong_type_counter)
             self._log_throttled(f"{topic}_type", rospy.logerr,
                                 f"{topic} carries {type_name or 'an unknown type'}, not a {role} type "
                                 f"({', '.join(accepted)}); messages ignored")
@@ -273,8 +269,7 @@ class GridnavNode:
                 self._datum = conv.datum
                 rospy.loginfo("%s: NavSatFix datum (the first fix on %s): lat %.8f deg, lon %.8f deg, alt %.3f m",
                               self.name, topic, *conv.datum)
-            self.counters["zero_stamps"] += int(fell_back)
-            self.fix_monitors[topic].received(now_s, t)
+            self._arrived(self.fix_monitors[topic], t, now_s, fell_back)
             if conv.fix is None:
                 key = "fixes_no_fix_skipped" if conv.skipped == "no_fix" else "fixes_nonfinite_skipped"
                 self.counters[key] += 1
@@ -299,9 +294,7 @@ class GridnavNode:
                                 f"cannot convert a {type_name} message on {topic}: {err}")
             return
         with self._lock:
-            self._reset_on_new_playback(self.depth_monitor, t, now_s)
-            self.counters["zero_stamps"] += int(fell_back)
-            self.depth_monitor.received(now_s, t)
+            self._arrived(self.depth_monitor, t, now_s, fell_back)
             if sample is None:
                 self.counters["depth_nonfinite_skipped"] += 1
                 return
@@ -344,9 +337,7 @@ class GridnavNode:
                                 f"cannot convert a {type_name} message on {self.settings.dvl_topic}: {err}")
             return
         with self._lock:
-            self._reset_on_new_playback(self.dvl_monitor, t, now_s)
-            self.counters["zero_stamps"] += int(fell_back)
-            self.dvl_monitor.received(now_s, t)
+            self._arrived(self.dvl_monitor, t, now_s, fell_back)
             self.estimator.add_dvl(sample)
             self._publish(self.estimator.poll(), now_s)
 
@@ -361,9 +352,7 @@ class GridnavNode:
                                 f"cannot convert an Imu message on {self.settings.imu_topic}: {err}")
             return
         with self._lock:
-            self._reset_on_new_playback(self.imu_monitor, t, now_s)
-            self.counters["zero_stamps"] += int(fell_back)
-            self.imu_monitor.received(now_s, t)
+            self._arrived(self.imu_monitor, t, now_s, fell_back)
             if sample is None:
                 self.counters["imu_no_orientation"] += 1
                 self._log_throttled("imu_orientation", rospy.logwarn,
@@ -379,7 +368,8 @@ class GridnavNode:
 
         Outputs a re-run revised (stamped at or before the last one published) are counted, not
         published again: subscribers see each stamp once, in order (see the module docstring)."""
-        self._note_fix_decisions()
+        if new and self.fix_monitors:  # fixes are decided while DVL samples are processed
+            self._note_fix_decisions()
         fresh = []
         for out in new:
             if self._last_published_t is not None and out.t <= self._last_published_t:
