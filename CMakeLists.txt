@@ -36,7 +36,8 @@ if(GRIDNAV_BUILD_PYTHON)
     bindings/ekf.cpp
     bindings/simd.cpp
     bindings/estimator.cpp
-    bindings/modules.cpp)
+    bindings/modules.cpp
+    bindings/smoother.cpp)
   target_link_libraries(_core PRIVATE gridnav::core)
   target_compile_definitions(_core PRIVATE GRIDNAV_VERSION="${PROJECT_VERSION}")
   # The bindings format numbers in messages with the core's formatter (cpp/src/format.hpp).

@@ -35,6 +35,7 @@ using gridnav_py::as_vector;
 using gridnav_py::float_array;
 using gridnav_py::FloatArray;
 using gridnav_py::kAnySize;
+using gridnav_py::NDArray;
 
 DvlSample make_dvl(double t, py::handle v_body, bool valid, py::handle cov) {
   DvlSample s;
@@ -814,5 +815,38 @@ fusion is off); snapshots: [(t, (ny, nx) activity), ...]; fixes: the fix records
            "Current normalized activity of one grid module (in the order of the modules: 0 is the finest for\n"
            "modules = M, the only one by default) as "
            "an (ny, nx) array (row iy, column ix).")
-      .def_property_readonly("module_count", &StreamingEstimator::module_count, "Grid modules of the grid estimate.");
+      .def_property_readonly("module_count", &StreamingEstimator::module_count, "Grid modules of the grid estimate.")
+      .def("record_fusion_history", &StreamingEstimator::record_fusion_history, py::arg("on"),
+           "Turns the fusion's history recorder on or off (off by default; for the offline smoother:\n"
+           "switch it on before the first input).  No effect when the fusion is off.")
+      .def(
+          "fusion_history",
+          [](const StreamingEstimator& e) -> py::object {
+            const GridKalmanFusion* f = e.fusion();
+            if (!f) return py::none();
+            const auto& h = f->history();
+            const auto m = static_cast<py::ssize_t>(h.size());
+            NDArray t({m}), x({m, py::ssize_t{4}}), F({m, py::ssize_t{4}, py::ssize_t{4}}),
+                Q({m, py::ssize_t{4}, py::ssize_t{4}}), P({m, py::ssize_t{4}, py::ssize_t{4}});
+            py::array_t<int> kind({m});
+            using RowMatrix4d = Eigen::Matrix<double, 4, 4, Eigen::RowMajor>;
+            for (py::ssize_t i = 0; i < m; ++i) {
+              const FusionHistoryStep& s = h[static_cast<std::size_t>(i)];
+              t.mutable_data()[i] = s.t;
+              kind.mutable_data()[i] = static_cast<int>(s.kind);
+              Eigen::Map<Eigen::Vector4d>(x.mutable_data() + 4 * i) = s.x;
+              Eigen::Map<RowMatrix4d>(F.mutable_data() + 16 * i) = s.F;
+              Eigen::Map<RowMatrix4d>(Q.mutable_data() + 16 * i) = s.Q;
+              Eigen::Map<RowMatrix4d>(P.mutable_data() + 16 * i) = s.P;
+            }
+            py::dict d;
+            d["t"] = t, d["kind"] = kind, d["x"] = x, d["F"] = F, d["Q"] = Q, d["P"] = P;
+            return std::move(d);
+          },
+          R"doc(
+The fusion's recorded history (record_fusion_history) as a dict of arrays over its m steps, or
+None when the fusion is off: t (m,) s (the fix or DVL sample that made the step), kind (m,) 0 a
+prediction (an interval, or a gap's unknown motion), 1 an update (a fix taken); x (m, 4) the
+total state after the step [x (m), y (m), heading offset (rad), DVL scale]; P (m, 4, 4) its
+covariance; F, Q (m, 4, 4): the error state's transition and process noise (an update: I, 0).)doc");
 }

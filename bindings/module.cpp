@@ -9,6 +9,7 @@ void bind_ekf(py::module_& m);
 void bind_simd(py::module_& m);
 void bind_estimator(py::module_& m);
 void bind_modules(py::module_& m);
+void bind_smoother(py::module_& m);
 
 PYBIND11_MODULE(_core, m) {
   m.doc() =
@@ -20,6 +21,7 @@ PYBIND11_MODULE(_core, m) {
   bind_simd(m);
   bind_estimator(m);
   bind_modules(m);
+  bind_smoother(m);
 #ifdef GRIDNAV_VERSION
   m.attr("__version__") = GRIDNAV_VERSION;
 #endif

@@ -18,6 +18,7 @@ add_library(gridnav_core STATIC
   src/estimator/grid_kalman_fusion.cpp
   src/estimator/grid_cell_estimate.cpp
   src/estimator/heading_buffer.cpp
+  src/estimator/rts_smoother.cpp
   src/estimator/streaming_estimator.cpp
   src/estimator/velocity_integrator.cpp
   src/estimator/vertical_channel.cpp
@@ -52,7 +53,8 @@ if(GRIDNAV_BUILD_TESTS)
     tests/test_estimator.cpp
     tests/test_ekf_structured.cpp
     tests/test_fixes.cpp
-    tests/test_modules.cpp)
+    tests/test_modules.cpp
+    tests/test_rts_smoother.cpp)
   target_link_libraries(gridnav_tests PRIVATE gridnav::core GTest::gtest GTest::gtest_main)
   include(GoogleTest)
   gtest_discover_tests(gridnav_tests DISCOVERY_TIMEOUT 60)

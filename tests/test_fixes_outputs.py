@@ -135,7 +135,7 @@ def test_trajectory_csv_keeps_its_columns_and_appends_fusion_z_and_gap(survey, t
     run = evaluate(log, n_snapshots=0)
     path = write_trajectory_csv(tmp_path / "trajectory.csv", run, log)
     lines = open(path).read().splitlines()
-    assert lines[0] == "t,grid_x,grid_y,ekf_x,ekf_y,dr_x,dr_y,ref_x,ref_y,fusion_x,fusion_y,z,gap"
+    assert lines[0].startswith("t,grid_x,grid_y,ekf_x,ekf_y,dr_x,dr_y,ref_x,ref_y,fusion_x,fusion_y,z,gap,")
     data = np.genfromtxt(path, delimiter=",", skip_header=1)
     r = run.result
     np.testing.assert_allclose(data[:, 9:11], r.fusion_xy, atol=1e-8)
@@ -145,7 +145,7 @@ def test_trajectory_csv_keeps_its_columns_and_appends_fusion_z_and_gap(survey, t
     assert r.z.min() < -5.0  # the dive
     bare = dataclasses.replace(log, truth=None, fixes=None)
     path = write_trajectory_csv(tmp_path / "t2.csv", evaluate(bare, n_snapshots=0), bare)
-    assert open(path).readline().strip() == "t,grid_x,grid_y,ekf_x,ekf_y,dr_x,dr_y,fusion_x,fusion_y,z,gap"
+    assert open(path).readline().strip().startswith("t,grid_x,grid_y,ekf_x,ekf_y,dr_x,dr_y,fusion_x,fusion_y,z,gap,")
 
 
 # --- metrics and plots -------------------------------------------------------------------------
@@ -205,7 +205,7 @@ def test_simulate_with_fix_period_writes_fixes_csv_and_the_fusion_plot(tmp_path)
     assert cli.main(["simulate", str(scenario), "-o", str(out), "--fix-period", "10", "-q"]) == 0
     doc = json.loads((out / "metrics.json").read_text())
     entry = next(iter(doc.values()))
-    assert set(entry) == {"grid", "ekf", "fusion", "dead_reckoning", "grid_vs_dead_reckoning_pct"}
+    assert set(entry) == {"grid", "ekf", "fusion", "dead_reckoning", "grid_vs_dead_reckoning_pct", "consistency"}
     assert set(entry["fusion"]) == set(gm.METRIC_KEYS)
     name = next(iter(doc))
     for png in ("trajectories", "errors", "fusion", "activity"):
@@ -214,7 +214,7 @@ def test_simulate_with_fix_period_writes_fixes_csv_and_the_fusion_plot(tmp_path)
     assert {r["status"] for r in rows} == {"used", "withheld"}
     report = (out / "report.md").read_text()
     assert "withheld" in report and "grid-Kalman fusion" in report
-    assert (out / "trajectory.csv").read_text().splitlines()[0].endswith(",fusion_x,fusion_y,z,gap")
+    assert ",fusion_x,fusion_y,z,gap," in (out / "trajectory.csv").read_text().splitlines()[0]
 
 
 def test_replay_bag_with_fix_topics_evaluates_against_withheld_fixes(survey, survey_bag, tmp_path, capsys):

@@ -102,7 +102,7 @@ def test_demo_writes_every_artefact(tmp_path, capsys):
     doc = json.loads((out / "metrics.json").read_text())
     assert set(doc) == {"circle", "rectangle_waves"}
     for name, entry in doc.items():
-        assert set(entry) == {"grid", "ekf", "dead_reckoning", "grid_vs_dead_reckoning_pct"}
+        assert set(entry) == {"grid", "ekf", "dead_reckoning", "grid_vs_dead_reckoning_pct", "consistency"}
         for est in ("grid", "ekf", "dead_reckoning"):
             assert set(entry[est]) == {"rmse_m", "max_error_m", "final_error_m", "drift_pct", "distance_m"}
         assert entry["grid_vs_dead_reckoning_pct"] < 1.0
@@ -122,7 +122,8 @@ def test_simulate_cli_writes_bag_and_csv(tmp_path):
                      "-q"]) == 0
     assert (out / "circle_activity.gif").read_bytes()[:4] == b"GIF8"
     header = (out / "trajectory.csv").read_text().splitlines()[0]
-    assert header == "t,grid_x,grid_y,ekf_x,ekf_y,dr_x,dr_y,ref_x,ref_y,fusion_x,fusion_y,z,gap"
+    assert header == ("t,grid_x,grid_y,ekf_x,ekf_y,dr_x,dr_y,ref_x,ref_y,fusion_x,fusion_y,z,gap,"
+                      + ",".join(f"{k}_cov_{c}" for k in ("grid", "ekf", "dr", "fusion") for c in ("xx", "xy", "yy")))
     assert bag.stat().st_size > 0
     # ROS time 0 means "unset": the bag starts at 1000 s, so no stamp is replaced on reading.
     log = read_bag(bag)

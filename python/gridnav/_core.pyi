@@ -6,7 +6,7 @@ import collections.abc
 import numpy
 import numpy.typing
 import typing
-__all__: list[str] = ['DepthSample', 'DvlSample', 'Ekf', 'EkfMeasurementKind', 'EstimateOutput', 'EstimatorCounters', 'EstimatorParams', 'FixDecision', 'GridCellNetwork', 'GridModules', 'ImuSample', 'PathIntegrator', 'PositionFix', 'StreamingEstimator', 'distance_exact', 'distance_guanella7', 'nearest_image', 'set_simd_backend', 'simd_backend', 'simd_backends']
+__all__: list[str] = ['DepthSample', 'DvlSample', 'Ekf', 'EkfMeasurementKind', 'EstimateOutput', 'EstimatorCounters', 'EstimatorParams', 'FixDecision', 'GridCellNetwork', 'GridModules', 'ImuSample', 'PathIntegrator', 'PositionFix', 'RtsSmoother', 'StreamingEstimator', 'distance_exact', 'distance_guanella7', 'nearest_image', 'set_simd_backend', 'simd_backend', 'simd_backends']
 class GridCellNetwork:
     """
     Twisted-torus continuous attractor network (Guanella et al. 2007), N = nx * ny rate cells.
@@ -1290,6 +1290,14 @@ class StreamingEstimator:
         """
         End of input: drop samples that can never get a heading (counted), return the outputs.
         """
+    def fusion_history(self) -> typing.Any:
+        """
+        The fusion's recorded history (record_fusion_history) as a dict of arrays over its m steps, or
+        None when the fusion is off: t (m,) s (the fix or DVL sample that made the step), kind (m,) 0 a
+        prediction (an interval, or a gap's unknown motion), 1 an update (a fix taken); x (m, 4) the
+        total state after the step [x (m), y (m), heading offset (rad), DVL scale]; P (m, 4, 4) its
+        covariance; F, Q (m, 4, 4): the error state's transition and process noise (an update: I, 0).
+        """
     def poll(self) -> list[EstimateOutput]:
         """
         Outputs produced since the last poll, oldest first.
@@ -1302,6 +1310,11 @@ class StreamingEstimator:
     def position_covariance(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[2, 2]"]:
         """
         (2, 2) m^2 covariance of the grid / dead-reckoning position now (world ENU).
+        """
+    def record_fusion_history(self, on: bool) -> None:
+        """
+        Turns the fusion's history recorder on or off (off by default; for the offline smoother:
+        switch it on before the first input).  No effect when the fusion is off.
         """
     def run(self, imu_t: numpy.typing.ArrayLike, imu_yaw: numpy.typing.ArrayLike, imu_yaw_rate: numpy.typing.ArrayLike, imu_yaw_var: numpy.typing.ArrayLike, imu_yaw_rate_var: numpy.typing.ArrayLike, dvl_t: numpy.typing.ArrayLike, dvl_v_body: numpy.typing.ArrayLike, dvl_valid: numpy.typing.ArrayLike, dvl_cov: numpy.typing.ArrayLike, snapshot_times: collections.abc.Sequence[typing.SupportsFloat | typing.SupportsIndex] = [], flush: bool = True, *, imu_roll: numpy.typing.ArrayLike | None = None, imu_pitch: numpy.typing.ArrayLike | None = None, fix_t: numpy.typing.ArrayLike | None = None, fix_xyz: numpy.typing.ArrayLike | None = None, fix_cov: numpy.typing.ArrayLike | None = None, fix_source: list[str] | None = None, depth_t: numpy.typing.ArrayLike | None = None, depth: numpy.typing.ArrayLike | None = None, depth_var: numpy.typing.ArrayLike | None = None) -> dict[str, typing.Any]:
         """
@@ -1448,6 +1461,28 @@ class GridModules:
         """
         Grid spacings (m), one per module.
         """
+class RtsSmoother:
+    """
+    Fixed-interval Rauch-Tung-Striebel smoother (Rauch, Tung, Striebel 1965; Saerkkae 2013): the
+    backward pass over a Kalman filter's recorded history, for a state of any dimension n
+    (docs/model.md, eqs. 104-106).  The states may be an error-state filter's total states.
+    """
+    def __init__(self, dim: typing.SupportsInt | typing.SupportsIndex) -> None:
+        """
+        dim: the state dimension n (>= 1).
+        """
+    def smooth(self, F: numpy.typing.ArrayLike, x_pred: numpy.typing.ArrayLike, P_pred: numpy.typing.ArrayLike, x_filt: numpy.typing.ArrayLike, P_filt: numpy.typing.ArrayLike) -> tuple[numpy.typing.NDArray[numpy.float64], numpy.typing.NDArray[numpy.float64]]:
+        """
+        The backward pass over N time points (in C++ without the GIL).  x_filt (N, n), P_filt (N, n, n):
+        the filter's state and covariance at each point (after its measurement, if any); F (N, n, n),
+        x_pred (N, n), P_pred (N, n, n): row k >= 1 the transition from point k - 1 and the prediction of
+        point k from it (row 0 is not used).  Returns (x_smoothed (N, n), P_smoothed (N, n, n)).
+        ValueError on a wrong shape or a non-finite value; RuntimeError when a predicted covariance
+        is not positive semi-definite.
+        """
+    @property
+    def dim(self) -> int:
+        ...
 def distance_exact(d: numpy.typing.ArrayLike) -> float:
     """
     ||d||_tri: distance from the sheet vector d, shape (2,), to the nearest lattice point (sheet units).

@@ -111,7 +111,8 @@ def cmd_simulate(args) -> int:
     from .fixes import check_fix_period
     run = run_scenario(args.scenario, args.output, seed=args.seed, overrides=overrides or None,
                        config=_estimator_config(args), bag=args.bag, show_progress=not args.quiet,
-                       animate=args.animate, fix_period=check_fix_period(args.fix_period), tum=args.tum)
+                       animate=args.animate, fix_period=check_fix_period(args.fix_period), tum=args.tum,
+                       smooth=args.smooth)
     _print_table({run.name: run.entry})
     for note in run.notes:
         print(note)
@@ -258,8 +259,8 @@ def _write_run(folder: Path, run, log, record, path: Path, tum: bool = False) ->
     files += [f for f in [write_fixes_csv(folder / "fixes.csv", run)] if f]
     files += write_run_artefacts(folder, run, log)
     if tum:  # --tum: each estimator's trajectory and the reference, for evo
-        from .io.tum import write_run_tum
-        files += write_run_tum(folder, run.result, log.truth)
+        from .experiment import write_tum_files
+        files += write_tum_files(folder, run, log)
     summary = {"log": display_path(path), "run_name": record.name, "reader": log.report,
                "warnings": list(record.warnings),
                "estimator": {k: v for k, v in run.result.stats.items() if k != "reader"},
@@ -306,7 +307,7 @@ def cmd_replay(args) -> int:
                     for w in record.warnings:
                         _warn("replay", f"{record.input}: {w}")
                     run = evaluate(log, config, progress=ProgressBar(f"estimate {record.name}", not args.quiet),
-                                   fix_period=fix_options["fix_period"])
+                                   fix_period=fix_options["fix_period"], smooth=args.smooth)
                     if single:
                         run_files = _write_run(stage, run, log, record, record.path, tum=args.tum)
                         record.folder = "."
@@ -530,8 +531,12 @@ def cmd_scenarios(args) -> int:
     return 0
 
 
-TUM_HELP = ("also write each estimator's trajectory (grid.tum, ekf.tum, dead_reckoning.tum) and the "
-            "reference (reference.tum) in TUM format, for evo_ape / evo_rpe")
+TUM_HELP = ("also write each estimator's trajectory (grid.tum, ekf.tum, dead_reckoning.tum, fusion.tum where "
+            "the fusion took fixes, smoothed.tum with --smooth) and the reference (reference.tum: the truth, "
+            "or else the fixes withheld by --fix-period) in TUM format, for evo_ape / evo_rpe")
+SMOOTH_HELP = ("also run the offline fixed-interval RTS smoother over the grid-Kalman fusion (needs fixes): the "
+               "'smoothed' estimator in metrics.json, smoothed_x, smoothed_y in trajectory.csv, the figures; "
+               "withheld fixes never reach it")
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -571,6 +576,7 @@ def build_parser() -> argparse.ArgumentParser:
                    help="feed at most one of the scenario's position fixes per S seconds (the first in each "
                         "window, over all sources) and withhold the rest (listed in fixes.csv)")
     p.add_argument("--tum", action="store_true", help=TUM_HELP)
+    p.add_argument("--smooth", action="store_true", help=SMOOTH_HELP)
     estimator_options(p)
     p.set_defaults(func=cmd_simulate)
 
@@ -618,6 +624,7 @@ def build_parser() -> argparse.ArgumentParser:
                    help="feed at most one fix per S seconds (the first in each window, over all sources) and "
                         "withhold the rest: without a truth the withheld fixes are the metrics' reference")
     p.add_argument("--tum", action="store_true", help=TUM_HELP)
+    p.add_argument("--smooth", action="store_true", help=SMOOTH_HELP)
     estimator_options(p)
     p.set_defaults(func=cmd_replay)
 

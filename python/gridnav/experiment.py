@@ -2,14 +2,17 @@
 
 Output folder of a run (scenario or replay):
   metrics.json        {"<name>": {"grid": M, "ekf": M, "dead_reckoning": M, ["fusion": M,]
-                                  "grid_vs_dead_reckoning_pct": x}} (see gridnav.metrics)
+                                  ["smoothed": M,] "grid_vs_dead_reckoning_pct": x,
+                                  ["consistency": {"<estimator>": C}]}} (see gridnav.metrics)
   trajectory.csv      t, grid_x, grid_y, ekf_x, ekf_y, dr_x, dr_y[, ref_x, ref_y], fusion_x,
-                      fusion_y, z, gap (s, m; z up; gap 1 inside a DVL gap, else 0)
+                      fusion_y, z, gap (s, m; z up; gap 1 inside a DVL gap, else 0)[, smoothed_x,
+                      smoothed_y], then each estimator's covariance <est>_cov_xx, _xy, _yy (m^2)
   fixes.csv           every position fix of the log (gridnav.fixes), where it has any
   <name>_trajectories.png, <name>_errors.png (or _differences.png), <name>_activity.png,
   <name>_fusion.png (the fusion's heading offset and DVL scale, where it took fixes)
-  grid.tum, ekf.tum, dead_reckoning.tum[, reference.tum]
-                      with tum=True / --tum: TUM trajectories for evo (gridnav.io.tum)
+  grid.tum, ekf.tum, dead_reckoning.tum[, fusion.tum, smoothed.tum, reference.tum]
+                      with tum=True / --tum: TUM trajectories for evo (gridnav.io.tum); the
+                      reference is the truth, or else the withheld fixes
   report.md           metrics table, figures, what was read
 
 The reference of the metrics: the log's truth (simulator, reference topic or file) where it has
@@ -88,7 +91,7 @@ def _reference_at(log: SensorLog, t: float) -> Optional[np.ndarray]:
 
 def evaluate(log: SensorLog, config: Optional[EstimatorConfig] = None, align_to_reference: bool = True,
              progress: Optional[Callable[[float], None]] = None, n_snapshots: int = 6,
-             fix_period: Optional[float] = None) -> RunOutput:
+             fix_period: Optional[float] = None, smooth: bool = False) -> RunOutput:
     """Run the estimators on a log and compute its metrics entry.
 
     With a reference and align_to_reference, the estimators start at the reference position
@@ -98,7 +101,9 @@ def evaluate(log: SensorLog, config: Optional[EstimatorConfig] = None, align_to_
     not the default (0, 0); z starts at the first depth sample unless ``config.initial_z`` is
     not 0. fix_period (s): feed at most one fix per window of this length and
     withhold the rest (:mod:`gridnav.fixes`); withheld fixes are the reference when there is
-    no truth."""
+    no truth. smooth: also the RTS smoother over the fusion (``"smoothed"`` in the entry, where the
+    fusion was fed fixes; :func:`gridnav.pipeline.run_log`). The entry's ``"consistency"`` holds
+    each estimator's NEES and 95 % ellipse coverage against the reference (gridnav.metrics)."""
     import dataclasses
     config = config or EstimatorConfig()
     all_fixes = log.fixes if log.fixes is not None and len(log.fixes) else None
@@ -121,7 +126,7 @@ def evaluate(log: SensorLog, config: Optional[EstimatorConfig] = None, align_to_
             if start is None:
                 break
             aligned = EstimatorConfig(**{**config.to_dict(), "initial_position": tuple(start)})
-            result = run_log(log, aligned, n_snapshots=n_snapshots, progress=progress)
+            result = run_log(log, aligned, n_snapshots=n_snapshots, progress=progress, smooth=smooth)
             config = aligned
             if result.t[0] == t_start:
                 break
@@ -132,20 +137,29 @@ def evaluate(log: SensorLog, config: Optional[EstimatorConfig] = None, align_to_
             config = EstimatorConfig(**{**config.to_dict(), "initial_position": first[0],
                                         "initial_position_std": max(first[1], config.initial_position_std)})
     if result is None:
-        result = run_log(log, config, n_snapshots=n_snapshots, progress=progress)
+        result = run_log(log, config, n_snapshots=n_snapshots, progress=progress, smooth=smooth)
     fusion = result.fusion_xy if (config.fusion and fed is not None and result.fusion_xy is not None) else None
+    smoothed = result.smoothed_xy if fusion is not None else None
     if has_truth:
         ref = dict(ref_t=log.truth.t, ref_xy=log.truth.xy)
         reference = "truth"
     elif withheld is not None and np.any((withheld.t >= result.t[0]) & (withheld.t <= result.t[-1])):
-        ref = dict(ref_t=withheld.t, ref_xy=withheld.xyz[:, :2], ref_points=True)
+        ref = dict(ref_t=withheld.t, ref_xy=withheld.xyz[:, :2], ref_points=True,
+                   ref_cov=withheld.cov[:, :2, :2])
         reference = "withheld fixes"
     else:
         ref, reference = {}, ""
+    covariances = {"grid": result.grid_cov, "dead_reckoning": result.dr_cov}
+    if config.ekf and result.ekf_cov is not None:
+        covariances["ekf"] = result.ekf_cov[:, :2, :2]
+    if fusion is not None:
+        covariances["fusion"] = result.fusion_cov
+    if smoothed is not None:
+        covariances["smoothed"] = result.smoothed_cov
     summary = gm.RunSummary(
         name=log.name, t=result.t, grid_xy=result.grid_xy,
         ekf_xy=result.ekf_xy if config.ekf else result.dr_xy,
-        dr_xy=result.dr_xy, fusion_xy=fusion, **ref)
+        dr_xy=result.dr_xy, fusion_xy=fusion, smoothed_xy=smoothed, covariances=covariances, **ref)
     entry = gm.summarize_run(summary)
     if not config.ekf:
         entry.pop("ekf", None)
@@ -156,8 +170,11 @@ def evaluate(log: SensorLog, config: Optional[EstimatorConfig] = None, align_to_
 def write_trajectory_csv(path: Path, run: RunOutput, log: SensorLog) -> str:
     """trajectory.csv: t, grid_x, grid_y, ekf_x, ekf_y, dr_x, dr_y[, ref_x, ref_y] (the truth,
     NaN outside its span), then fusion_x, fusion_y (NaN when the fusion is off), z (m, up; NaN
-    where unknown) and gap (1 for rows inside a DVL gap, else 0). Withheld fixes are not
-    interpolated into ref_x, ref_y: they are in fixes.csv."""
+    where unknown) and gap (1 for rows inside a DVL gap, else 0); with the smoother
+    smoothed_x, smoothed_y; then the published position covariance (m^2, world ENU) of each
+    estimator as <key>_cov_xx, <key>_cov_xy, <key>_cov_yy for grid, ekf, dr, fusion[, smoothed]
+    (NaN for an estimator that is off). Withheld fixes are not interpolated into ref_x, ref_y:
+    they are in fixes.csv."""
     r = run.result
     n = len(r.t)
     cols = [r.t, r.grid_xy[:, 0], r.grid_xy[:, 1], r.ekf_xy[:, 0], r.ekf_xy[:, 1], r.dr_xy[:, 0], r.dr_xy[:, 1]]
@@ -174,6 +191,19 @@ def write_trajectory_csv(path: Path, run: RunOutput, log: SensorLog) -> str:
     cols += [fusion[:, 0], fusion[:, 1], z, np.asarray(gap, dtype=float)]
     header += ",fusion_x,fusion_y,z,gap"
     fmt = ["%.9f"] * (len(cols) - 1) + ["%d"]
+    nan_cov = np.full((n, 2, 2), np.nan)
+    covs = [("grid", r.grid_cov), ("ekf", r.ekf_cov[:, :2, :2] if r.ekf_cov is not None else None),
+            ("dr", r.dr_cov), ("fusion", r.fusion_cov)]
+    if r.smoothed_xy is not None:
+        cols += [r.smoothed_xy[:, 0], r.smoothed_xy[:, 1]]
+        header += ",smoothed_x,smoothed_y"
+        fmt += ["%.9f"] * 2
+        covs.append(("smoothed", r.smoothed_cov))
+    for key, cov in covs:
+        cov = cov if cov is not None else nan_cov
+        cols += [cov[:, 0, 0], cov[:, 0, 1], cov[:, 1, 1]]
+        header += f",{key}_cov_xx,{key}_cov_xy,{key}_cov_yy"
+        fmt += ["%.9g"] * 3
     with atomic_path(path) as tmp:  # a failed write leaves any previous file as it was
         np.savetxt(tmp, np.column_stack(cols), delimiter=",", header=header, comments="", fmt=fmt)
     return str(path)
@@ -201,6 +231,8 @@ def write_run_artefacts(out_dir: Path, run: RunOutput, log: SensorLog, tank=None
         estimates["EKF"] = r.ekf_xy
     if run.fusion_ran:
         estimates["grid-Kalman fusion"] = r.fusion_xy
+        if r.smoothed_xy is not None:
+            estimates["smoother"] = r.smoothed_xy
     marks, fix_times = None, None
     if run.fixes is not None:
         table = run.fix_table()
@@ -232,20 +264,23 @@ def write_run_artefacts(out_dir: Path, run: RunOutput, log: SensorLog, tank=None
             t_err = None
         files.append(plots.plot_errors(out_dir / f"{prefix}_errors.png", t_err, errors,
                                        title=f"{run.name}: {errors_title[run.reference]}", fix_times=fix_times,
-                                       clip_spikes=run.reference == "withheld fixes"))
+                                       clip_spikes=run.reference == "withheld fixes", t0=r.t[0]))
     else:
         diffs = {"grid vs dead reckoning": gm.difference_norms(r.grid_xy, r.dr_xy)}
         if r.config is None or r.config.ekf:
             diffs["EKF vs dead reckoning"] = gm.difference_norms(r.ekf_xy, r.dr_xy)
         if run.fusion_ran:
             diffs["fusion vs dead reckoning"] = gm.difference_norms(r.fusion_xy, r.dr_xy)
+            if r.smoothed_xy is not None:
+                diffs["smoother vs dead reckoning"] = gm.difference_norms(r.smoothed_xy, r.dr_xy)
         files.append(plots.plot_differences(out_dir / f"{prefix}_differences.png", r.t, diffs,
-                                            title=f"{run.name}: distance between estimates", fix_times=fix_times))
+                                            title=f"{run.name}: distance between estimates", fix_times=fix_times,
+                                            t0=r.t[0]))
     if run.fusion_ran and r.heading_offset is not None:
         files.append(plots.plot_fusion_states(
             out_dir / f"{prefix}_fusion.png", r.t, r.heading_offset, r.heading_offset_var, r.dvl_scale,
             r.dvl_scale_var, title=f"{run.name}: grid-Kalman fusion estimates (\u00b11 sigma)",
-            fix_times=fix_times))
+            fix_times=fix_times, t0=r.t[0], smoothed_heading_offset=r.smoothed_heading_offset))
     if r.snapshots:
         times = np.array([s[0] for s in r.snapshots]) - r.t[0]
         acts = np.stack([s[1] for s in r.snapshots])
@@ -284,10 +319,34 @@ def _far_withheld(run: RunOutput) -> int:
     return int(np.count_nonzero(nearest > OUTLIER_SIGMA * std))
 
 
+def _plain(value):
+    """value with NumPy scalars as Python numbers, recursively through tuples and lists (so that
+    notes print 1.5, not np.float64(1.5))."""
+    if isinstance(value, np.generic):
+        return value.item()
+    if isinstance(value, np.ndarray):
+        return _plain(value.tolist())
+    if isinstance(value, (tuple, list)):
+        return type(value)(_plain(v) for v in value)
+    return value
+
+
 def config_differences(config: EstimatorConfig) -> List[str]:
-    """'name=value' for every field of config that differs from EstimatorConfig()'s default."""
+    """'name=value' for every field of config that differs from EstimatorConfig()'s default
+    (values as plain Python numbers)."""
     defaults = EstimatorConfig().to_dict()
-    return [f"{k}={v!r}" for k, v in config.to_dict().items() if v != defaults[k]]
+    return [f"{k}={_plain(v)!r}" for k, v in config.to_dict().items() if v != defaults[k]]
+
+
+def write_tum_files(folder: Path, run: RunOutput, log: SensorLog) -> List[str]:
+    """The TUM files of a run (gridnav.io.tum.write_run_tum): every estimator's trajectory
+    (fusion.tum where the fusion took fixes, smoothed.tum where the run was smoothed) and the
+    reference: the truth, or else the withheld fixes (with --fix-period), at their own times."""
+    from .io.tum import write_run_tum
+    withheld = None
+    if run.fixes is not None and run.fix_used is not None and not np.all(run.fix_used):
+        withheld = gf.subset_fixes(run.fixes, ~run.fix_used)
+    return write_run_tum(folder, run.result, log.truth, fusion=run.fusion_ran, reference_fixes=withheld)
 
 
 def _stats_notes(run: RunOutput) -> List[str]:
@@ -318,10 +377,11 @@ def _stats_notes(run: RunOutput) -> List[str]:
 def run_scenario(name_or_path: str, out_dir, seed: Optional[int] = None, overrides: Optional[dict] = None,
                  config: Optional[EstimatorConfig] = None, bag: Optional[str] = None, show_progress: bool = True,
                  write_metrics: bool = True, animate: bool = False, fix_period: Optional[float] = None,
-                 tum: bool = False) -> RunOutput:
+                 tum: bool = False, smooth: bool = False) -> RunOutput:
     """Simulate one scenario, run the estimators (with the scenario's fixes and depth, at most one
     fix per fix_period s where given), write its artefacts into out_dir (with tum, also each
-    estimator's trajectory and the reference in TUM format, gridnav.io.tum).
+    estimator's trajectory and the reference in TUM format, gridnav.io.tum; with smooth, the RTS
+    smoother over the fusion too).
 
     out_dir is built as a whole and swapped in at the end (:func:`gridnav.outputs.staged_folder`):
     a failure leaves a previous output there as it was. A bag path inside out_dir is written
@@ -346,12 +406,11 @@ def run_scenario(name_or_path: str, out_dir, seed: Optional[int] = None, overrid
             write_bag(log.shifted(BAG_START_S), bag_path)
             files.append(str(bag_path))
         run = evaluate(log, config, progress=ProgressBar(f"estimate {scenario.name}", show_progress),
-                       n_snapshots=60 if animate else 6, fix_period=fix_period)
+                       n_snapshots=60 if animate else 6, fix_period=fix_period, smooth=smooth)
         run.tank = getattr(scenario, "tank", None)
         files += write_run_artefacts(stage, run, log, tank=run.tank, animate=animate)
         if tum:
-            from .io.tum import write_run_tum
-            files += write_run_tum(stage, run.result, log.truth)
+            files += write_tum_files(stage, run, log)
         run.notes = _stats_notes(run)
         if write_metrics:
             doc = {run.name: run.entry}

@@ -17,7 +17,10 @@ Document shape built by :func:`metrics_document` (and written by :func:`write_me
 
 with ``M = {"rmse_m", "max_error_m", "final_error_m", "drift_pct", "distance_m"}`` when the
 scenario has a reference, and ``M = {"distance_m"}`` when it has none. ``"fusion"`` (the
-grid-Kalman fusion) is there when the run fed it fixes (without any it equals the grid estimate).
+grid-Kalman fusion) is there when the run fed it fixes (without any it equals the grid estimate),
+``"smoothed"`` (the RTS smoother over the fusion) when the run was smoothed too.  With a
+reference and the estimators' covariances the entry also has ``"consistency": {"<estimator>":
+C}``, C = :func:`consistency` (average NEES, share inside the 95 % ellipse).
 
 References: a trajectory (the simulator's truth, a reference topic or file) is interpolated to
 the estimate times. Reference *points* (withheld position fixes, ``RunSummary.ref_points``) are
@@ -38,8 +41,13 @@ import numpy as np
 
 #: Keys of one estimator's metrics when a reference exists, in report order.
 METRIC_KEYS = ("rmse_m", "max_error_m", "final_error_m", "drift_pct", "distance_m")
-#: Estimator keys of a scenario entry, in report order ("fusion" only where the run fed it fixes).
-ESTIMATOR_KEYS = ("grid", "ekf", "fusion", "dead_reckoning")
+#: Estimator keys of a scenario entry, in report order ("fusion" only where the run fed it fixes,
+#: "smoothed" only where the run was smoothed as well).
+ESTIMATOR_KEYS = ("grid", "ekf", "fusion", "smoothed", "dead_reckoning")
+#: Key of a scenario entry holding each estimator's covariance consistency (:func:`consistency`).
+CONSISTENCY_KEY = "consistency"
+#: The 95 % quantile of the chi-square distribution with 2 degrees of freedom, -2 ln(0.05).
+CHI2_2DOF_95 = -2.0 * math.log(0.05)
 #: Scenario-level key: max grid-vs-dead-reckoning difference as % of distance travelled.
 DIVERGENCE_KEY = "grid_vs_dead_reckoning_pct"
 
@@ -268,6 +276,65 @@ def point_metrics(t_est, xy_est, t_ref, xy_ref, distance_m: float, *, label: str
             "final_error_m": final, "drift_pct": _percent_of(final, distance), "distance_m": float(distance)}
 
 
+def _as_covariances(name: str, cov, n: int) -> np.ndarray:
+    c = np.asarray(cov, dtype=float)
+    if c.shape != (n, 2, 2):
+        raise ValueError(f"{name} must have shape ({n}, 2, 2), got {c.shape}")
+    if not np.all(np.isfinite(c)):
+        raise ValueError(f"{name} holds {int(np.count_nonzero(~np.isfinite(c)))} non-finite values")
+    return c
+
+
+def _nees(err: np.ndarray, S: np.ndarray) -> np.ndarray:
+    """err^T S^-1 err per row (err (m, 2), S (m, 2, 2)); NaN where S is not positive definite."""
+    a, b, d = S[:, 0, 0], 0.5 * (S[:, 0, 1] + S[:, 1, 0]), S[:, 1, 1]
+    det = a * d - b * b
+    ok = (a > 0) & (det > 1e-12 * np.maximum(a * d, 1e-300))
+    ex, ey = err[:, 0], err[:, 1]
+    with np.errstate(divide="ignore", invalid="ignore"):
+        q = (d * ex * ex - 2.0 * b * ex * ey + a * ey * ey) / det
+    return np.where(ok, q, np.nan)
+
+
+def consistency(t_est, xy_est, cov_est, t_ref, xy_ref, ref_cov=None, *, ref_points: bool = False,
+                label: str = "xy_est") -> dict:
+    """How well an estimate's covariance describes its errors (2 degrees of freedom).
+
+    With a reference trajectory (ref_points False) the reference is interpolated to the estimate
+    times inside its span; with reference points (withheld fixes: ref_points True) the estimate
+    and its covariance are interpolated to each point's time, and the point's own covariance
+    ref_cov (k, 2, 2) m^2 is added (S = P + R).  NEES = e^T S^-1 e per sample; ideal mean 2; a
+    consistent estimate has 95 % of its samples inside the 95 % ellipse (NEES <= chi2(2, 0.95)
+    = 5.99).  Samples whose S is not positive definite (an exactly known start) are left out.
+
+    Returns {"nees": mean NEES, "in_95_pct": % of samples inside, "samples": count used}
+    (nees and in_95_pct None when no sample is usable).  ValueError on NaN/Inf in the inputs.
+    """
+    t_est = _as_times("t_est", t_est)
+    xy_est = _as_xy(label, xy_est, n=len(t_est))
+    cov_est = _as_covariances(f"covariance of {label}", cov_est, len(t_est))
+    t_ref = _as_times("t_ref", t_ref)
+    xy_ref = _as_xy("xy_ref", xy_ref, n=len(t_ref))
+    if ref_points:
+        inside = (t_ref >= t_est[0]) & (t_ref <= t_est[-1])
+        tk = t_ref[inside]
+        err = interpolate_xy(tk, t_est, xy_est) - xy_ref[inside]
+        S = np.stack([np.stack([np.interp(tk, t_est, cov_est[:, i, j]) for j in range(2)], axis=-1)
+                      for i in range(2)], axis=-2)
+        if ref_cov is not None:
+            S = S + _as_covariances("ref_cov", ref_cov, len(t_ref))[inside]
+    else:
+        inside = (t_est >= t_ref[0]) & (t_est <= t_ref[-1])
+        err = xy_est[inside] - interpolate_xy(t_est[inside], t_ref, xy_ref)
+        S = cov_est[inside]
+    q = _nees(err, S)
+    q = q[np.isfinite(q)]
+    if not q.size:
+        return {"nees": None, "in_95_pct": None, "samples": 0}
+    return {"nees": float(np.mean(q)), "in_95_pct": float(100.0 * np.mean(q <= CHI2_2DOF_95)),
+            "samples": int(q.size)}
+
+
 # --------------------------------------------------------------------------- document
 @dataclass
 class RunSummary:
@@ -283,6 +350,10 @@ class RunSummary:
     fusion_xy: (n, 2) m, the grid-Kalman fusion, or None (not part of the entry).
     ref_points: the reference is points (withheld fixes; times non-decreasing), not a
     trajectory: see the module docstring.
+    smoothed_xy: (n, 2) m, the RTS smoother over the fusion, or None.
+    covariances: {"<estimator key>": (n, 2, 2) m^2} of the estimators that publish one, or None;
+    ref_cov: (k, 2, 2) m^2, the reference points' own covariance (withheld fixes), or None.
+    With a reference they give the entry's "consistency" (:func:`consistency`).
     """
 
     name: str
@@ -295,6 +366,9 @@ class RunSummary:
     distance_m: Optional[float] = None
     fusion_xy: Optional[np.ndarray] = None
     ref_points: bool = False
+    smoothed_xy: Optional[np.ndarray] = None
+    covariances: Optional[dict] = None
+    ref_cov: Optional[np.ndarray] = None
 
     def __post_init__(self) -> None:
         where = f" of scenario {self.name!r}"
@@ -306,6 +380,8 @@ class RunSummary:
         self.dr_xy = _as_xy("dr_xy" + where, self.dr_xy, n)
         if self.fusion_xy is not None:
             self.fusion_xy = _as_xy("fusion_xy" + where, self.fusion_xy, n)
+        if self.smoothed_xy is not None:
+            self.smoothed_xy = _as_xy("smoothed_xy" + where, self.smoothed_xy, n)
         if (self.ref_t is None) != (self.ref_xy is None):
             raise ValueError(f"ref_t and ref_xy{where} must be given together (got only "
                              f"{'ref_t' if self.ref_xy is None else 'ref_xy'})")
@@ -325,6 +401,8 @@ class RunSummary:
         out = {"grid": self.grid_xy, "ekf": self.ekf_xy}
         if self.fusion_xy is not None:
             out["fusion"] = self.fusion_xy
+        if self.smoothed_xy is not None:
+            out["smoothed"] = self.smoothed_xy
         out["dead_reckoning"] = self.dr_xy
         return out
 
@@ -385,6 +463,12 @@ def summarize_run(run: RunSummary) -> dict:
                                           label=f"{key} estimate of {run.name!r}")
         else:
             entry[key] = {"distance_m": float(distance)}
+    if run.has_reference and run.covariances:
+        entry[CONSISTENCY_KEY] = {
+            key: consistency(run.t, xy, run.covariances[key], run.ref_t, run.ref_xy,
+                             run.ref_cov if run.ref_points else None, ref_points=run.ref_points,
+                             label=f"{key} estimate of {run.name!r}")
+            for key, xy in run.estimates().items() if key in run.covariances}
     entry[DIVERGENCE_KEY] = divergence_pct(run.grid_xy, run.dr_xy, distance)
     return entry
 

@@ -40,7 +40,7 @@ MARKER = ".gridnav-output"
 GRIDNAV_FILES = ("metrics.json", "report.md", "trajectory.csv", "fixes.csv", "summary.json", "runs.json",
                  "*_trajectories.png", "*_errors.png", "*_differences.png", "*_activity.png",
                  "*_activity.gif", "*_fusion.png", "grid.tum", "ekf.tum", "dead_reckoning.tum",
-                 "reference.tum", MARKER)
+                 "fusion.tum", "smoothed.tum", "reference.tum", MARKER)
 
 
 class OutputError(OSError):

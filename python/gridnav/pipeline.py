@@ -325,6 +325,9 @@ class RunResult:
     interval_velocity (n, 2) m/s: the interval each sample closed, as integrated (0 where
     nothing was); cell_activity (n, K): the activity of config.record_cells after each sample;
     phase_residual (n,) sheet units: with several grid modules, how consistent their phases were.
+    smoothed_xy (n, 2) m, smoothed_cov (n, 2, 2) m^2, smoothed_heading_offset (n,) rad: the
+    fixed-interval RTS smoother over the fusion's history (run_log(smooth=True); None otherwise;
+    gridnav.smoother).
     """
 
     name: str
@@ -360,6 +363,9 @@ class RunResult:
     interval_velocity: Optional[np.ndarray] = None
     cell_activity: Optional[np.ndarray] = None
     phase_residual: Optional[np.ndarray] = None
+    smoothed_xy: Optional[np.ndarray] = None
+    smoothed_cov: Optional[np.ndarray] = None
+    smoothed_heading_offset: Optional[np.ndarray] = None
 
     def __repr__(self) -> str:
         stats = {k: v for k, v in self.stats.items() if k != "gaps"}
@@ -380,14 +386,21 @@ def _is_sorted(t: np.ndarray) -> bool:
 
 
 def run_log(log: SensorLog, config: Optional[EstimatorConfig] = None, n_snapshots: int = 6,
-            progress: Optional[Callable[[float], None]] = None) -> RunResult:
+            progress: Optional[Callable[[float], None]] = None, smooth: bool = False) -> RunResult:
     """Replay a SensorLog through the streaming estimator in stamp order (attitude, depth, fixes,
     DVL on equal stamps): the C++ batch entry point, without the GIL; equal to feeding every
     sample through add_imu / add_depth / add_fix / add_dvl in that order (fixes at their
     measurement time: what a live run with delayed fixes gives once it has re-run them).
     n_snapshots activity snapshots are taken at evenly spaced DVL stamps.  progress(fraction) is
-    called between pieces of the replay."""
+    called between pieces of the replay.  smooth: also run the fixed-interval RTS smoother over
+    the fusion's recorded history (smoothed_xy, smoothed_cov; gridnav.smoother); needs the
+    fusion (ValueError when config.fusion is off)."""
+    if smooth and config is not None and not config.fusion:
+        raise ValueError("smooth=True needs the grid-Kalman fusion (config.fusion = True): the smoother runs "
+                         "over its history")
     est = StreamingEstimator(config)
+    if smooth:
+        est.record_fusion_history(True)
     imu, dvl, fixes, depth = log.imu, log.dvl, log.fixes, log.depth
     if len(dvl) == 0:
         raise ValueError(f"log {log.name!r} has no DVL samples")
@@ -435,6 +448,17 @@ def run_log(log: SensorLog, config: Optional[EstimatorConfig] = None, n_snapshot
     n = len(t)
     stats = est.stats
     stats["reader"] = dict(log.report)
+    fusion_xy, fusion_cov = cat("fusion_xy"), cat("fusion_cov")
+    heading_offset = cat("heading_offset")
+    smoothed_xy = smoothed_cov = smoothed_offset = None
+    if smooth:
+        from .smoother import smooth_fusion_history, smoothed_at
+        history = est.fusion_history()
+        if len(history["kind"]):
+            smoothed_xy, smoothed_cov, smoothed_offset = smoothed_at(
+                history, smooth_fusion_history(history), t, fusion_xy, fusion_cov, heading_offset)
+        else:  # no interval reached the fusion: nothing to smooth
+            smoothed_xy, smoothed_cov, smoothed_offset = fusion_xy.copy(), fusion_cov.copy(), heading_offset.copy()
     return RunResult(
         name=log.name, t=t, valid=cat("valid"), heading=cat("heading"), grid_xy=cat("grid_xy"),
         ekf_xy=np.full((n, 2), np.nan) if ekf_state is None else ekf_state[:, :2].copy(),
@@ -442,8 +466,9 @@ def run_log(log: SensorLog, config: Optional[EstimatorConfig] = None, n_snapshot
         grid_cov=cat("grid_cov"), snapshots=snapshots, stats=stats, config=est.config,
         ekf_state=ekf_state, ekf_cov=ekf_cov, heading_var=cat("heading_var"), v_body=cat("v_body"),
         dvl_cov=cat("dvl_cov"), in_gap=cat("in_gap"), dr_cov=cat("dr_cov"), z=cat("z"), z_var=cat("z_var"),
-        fusion_xy=cat("fusion_xy"), fusion_cov=cat("fusion_cov"), heading_offset=cat("heading_offset"),
+        fusion_xy=fusion_xy, fusion_cov=fusion_cov, heading_offset=heading_offset,
         heading_offset_var=cat("heading_offset_var"), dvl_scale=cat("dvl_scale"),
         dvl_scale_var=cat("dvl_scale_var"), revision=cat("revision"), fixes=fix_records,
         interval_dt=cat("interval_dt"), interval_velocity=cat("interval_velocity"),
-        cell_activity=cat("cell_activity"), phase_residual=cat("phase_residual"))
+        cell_activity=cat("cell_activity"), phase_residual=cat("phase_residual"), smoothed_xy=smoothed_xy,
+        smoothed_cov=smoothed_cov, smoothed_heading_offset=smoothed_offset)

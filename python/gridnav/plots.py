@@ -36,6 +36,7 @@ ESTIMATOR_STYLES = {
     "ekf": ("EKF", "#d62728"),
     "dead_reckoning": ("dead reckoning", "#2ca02c"),
     "fusion": ("grid-Kalman fusion", "#9467bd"),
+    "smoothed": ("smoother (RTS)", "#17becf"),
 }
 #: Position fixes on the trajectory plot: category -> (legend label, marker, colour, size pt).
 FIX_STYLES = {
@@ -58,6 +59,7 @@ _ALIASES = {
     "ekf": "ekf",
     "dead_reckoning": "dead_reckoning", "dr": "dead_reckoning", "deadreckoning": "dead_reckoning",
     "fusion": "fusion", "grid_kalman_fusion": "fusion",
+    "smoothed": "smoothed", "smoother": "smoothed", "rts": "smoothed",
 }
 _DPI = 110
 
@@ -270,15 +272,31 @@ def _fix_rug(ax, fix_times, height: float = 0.035) -> list:
     return handles
 
 
+def _from_start(t0) -> tuple:
+    """(offset s, x-axis label): times are drawn as t - t0, in seconds from the start, when t0 is given."""
+    if t0 is None:
+        return 0.0, "time [s]"
+    t0 = float(t0)
+    if not math.isfinite(t0):
+        raise ValueError(f"t0 must be a finite time [s], got {t0!r}")
+    return t0, "time from start [s]"
+
+
+def _shift_fix_times(fix_times, t0: float):
+    return None if fix_times is None else {k: np.asarray(v, dtype=float) - t0 for k, v in fix_times.items()}
+
+
 def _plot_series(path, series: dict, ylabel: str, title: str, distance_m, fix_times=None,
-                 clip_spikes: bool = False) -> str:
+                 clip_spikes: bool = False, t0=None) -> str:
     styles = _styles(list(series))
+    offset, xlabel = _from_start(t0)
+    fix_times = _shift_fix_times(fix_times, offset)
     fig = _new_figure(8.0, 4.2)
     ax = fig.add_subplot()
     for key, (ti, vi) in series.items():
         label, colour = styles[key]
-        ax.plot(ti, vi, color=colour, linewidth=1.4, label=_text(label), zorder=3)
-    ax.set_xlabel("time [s]")
+        ax.plot(ti - offset, vi, color=colour, linewidth=1.4, label=_text(label), zorder=3)
+    ax.set_xlabel(xlabel)
     ax.set_ylabel(ylabel)
     ax.set_ylim(bottom=0.0)
     if clip_spikes:
@@ -310,7 +328,7 @@ def _plot_series(path, series: dict, ylabel: str, title: str, distance_m, fix_ti
 
 
 def plot_errors(path, t, errors: Mapping, title: str = "", *, distance_m=None, fix_times=None,
-                ylabel: str = "position error [m]", clip_spikes: bool = False) -> str:
+                ylabel: str = "position error [m]", clip_spikes: bool = False, t0=None) -> str:
     """Position error [m] against time [s], one line per estimator.
 
     t: (n,) s common times; errors: name -> (n,) m, or name -> (t_i, e_i) pair with its own
@@ -318,36 +336,47 @@ def plot_errors(path, t, errors: Mapping, title: str = "", *, distance_m=None, f
     right axis in % of it. fix_times: optional {"used": (m,) s, "withheld": (m,) s}, the times
     of position fixes, drawn as ticks along the bottom. clip_spikes: where the largest error is
     over 2.5 x the 99th percentile (outliers of a reference of fixes), the axis ends at 1.6 x that
-    percentile and a note says how many values lie above it. Returns `path`.
+    percentile and a note says how many values lie above it. t0 (s): drawn as seconds from t0
+    (a log's stamps may be Unix times, which the axis would show as an offset "+1.4e9"). Returns
+    `path`.
     """
     return _plot_series(path, _time_series("errors", t, errors), ylabel, title,
-                        distance_m, fix_times, clip_spikes)
+                        distance_m, fix_times, clip_spikes, t0)
 
 
-def plot_differences(path, t, diffs: Mapping, title: str = "", *, distance_m=None, fix_times=None) -> str:
+def plot_differences(path, t, diffs: Mapping, title: str = "", *, distance_m=None, fix_times=None,
+                     t0=None) -> str:
     """Distance [m] between two estimates against time [s] (the no-truth variant of
     :func:`plot_errors`, e.g. {"grid vs dead reckoning": ||grid - dr||}).
 
     t: (n,) s; diffs: name -> (n,) m (see :func:`gridnav.metrics.difference_norms`) or
     (t_i, d_i) pairs. A name starting with an estimator ("grid vs ...") takes its colour.
     distance_m: optional distance travelled [m] > 0, adds a right axis in % of it.
-    fix_times: as for :func:`plot_errors`.
+    fix_times, t0: as for :func:`plot_errors`.
     """
     return _plot_series(path, _time_series("diffs", t, diffs), "difference between estimates [m]",
-                        title, distance_m, fix_times)
+                        title, distance_m, fix_times, t0=t0)
 
 
 # --------------------------------------------------------------------------- fusion states
 def plot_fusion_states(path, t, heading_offset, heading_offset_var, dvl_scale, dvl_scale_var,
-                       title: str = "", *, fix_times=None) -> str:
+                       title: str = "", *, fix_times=None, t0=None, smoothed_heading_offset=None) -> str:
     """The grid-Kalman fusion's estimates over time, each with its +-1 sigma band: the heading
     offset (rad in, drawn in deg) and the relative DVL scale error (drawn in %), on two stacked
     axes sharing the time axis.
 
     t: (n,) s; heading_offset (n,) rad, heading_offset_var (n,) rad^2, dvl_scale (n,) (relative,
-    0 = none), dvl_scale_var (n,); fix_times: as for :func:`plot_errors`. Returns `path`.
+    0 = none), dvl_scale_var (n,); fix_times, t0: as for :func:`plot_errors`;
+    smoothed_heading_offset (n,) rad: the smoother's, drawn beside the forward one. Returns `path`.
     """
-    t = _finite("t", t, "(n,) [s]", 1)
+    offset, xlabel = _from_start(t0)
+    t = _finite("t", t, "(n,) [s]", 1) - offset
+    fix_times = _shift_fix_times(fix_times, offset)
+    smoothed = None
+    if smoothed_heading_offset is not None:
+        smoothed = _finite("smoothed_heading_offset", smoothed_heading_offset, "(n,)", 1)
+        if len(smoothed) != len(t):
+            raise ValueError(f"smoothed_heading_offset has {len(smoothed)} samples but t has {len(t)}")
     series = {}
     for name, value in (("heading_offset", heading_offset), ("heading_offset_var", heading_offset_var),
                         ("dvl_scale", dvl_scale), ("dvl_scale_var", dvl_scale_var)):
@@ -378,12 +407,17 @@ def plot_fusion_states(path, t, heading_offset, heading_offset_var, dvl_scale, d
         ax.set_ylim(-1.3 * span, 1.3 * span)
         rug = _fix_rug(ax, fix_times)
         handles = handles or rug
+    smooth_colour = ESTIMATOR_STYLES["smoothed"][1]
+    if smoothed is not None:
+        axes[0].plot(t, np.degrees(smoothed), color=smooth_colour, linewidth=1.2, linestyle="--")
     handles = [Line2D([], [], color=colour, linewidth=1.4, label="estimate"),
-               Rectangle((0, 0), 1, 1, facecolor=colour, alpha=0.22, label="\u00b11 sigma")] + handles
+               Rectangle((0, 0), 1, 1, facecolor=colour, alpha=0.22, label="\u00b11 sigma")] + (
+        [Line2D([], [], color=smooth_colour, linewidth=1.2, linestyle="--", label="smoothed")]
+        if smoothed is not None else []) + handles
     # One legend above the axes: never hides data.
     axes[0].legend(handles=handles, loc="lower left", bbox_to_anchor=(0.0, 1.01), ncol=len(handles),
                    frameon=False, borderaxespad=0.0, fontsize=9)
-    axes[1].set_xlabel("time [s]")
+    axes[1].set_xlabel(xlabel)
     if title:
         fig.suptitle(_text(title))
     return _save(fig, path)

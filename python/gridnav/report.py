@@ -10,12 +10,12 @@ import math
 import os
 from typing import Mapping, Optional, Sequence
 
-from .metrics import DIVERGENCE_KEY, ESTIMATOR_KEYS
+from .metrics import CONSISTENCY_KEY, DIVERGENCE_KEY, ESTIMATOR_KEYS
 from .outputs import display_path, write_text
 
 #: Display names of the estimator keys.
 ESTIMATOR_LABELS = {"grid": "grid cells", "ekf": "EKF", "fusion": "grid-Kalman fusion",
-                    "dead_reckoning": "dead reckoning"}
+                    "smoothed": "smoother (RTS over the fusion)", "dead_reckoning": "dead reckoning"}
 #: Shown for a value that is absent or undefined (None).
 MISSING = "—"
 #: File extensions embedded as images in the report (others are listed as links).
@@ -69,7 +69,7 @@ def _estimator_keys(entry: Mapping) -> list:
     """Known estimators in report order, then any other dict-valued keys sorted."""
     known = [k for k in ESTIMATOR_KEYS if k in entry]
     extra = sorted(k for k, v in entry.items()
-                   if k not in ESTIMATOR_KEYS and isinstance(v, Mapping))
+                   if k not in ESTIMATOR_KEYS and k != CONSISTENCY_KEY and isinstance(v, Mapping))
     return known + extra
 
 
@@ -106,6 +106,32 @@ def metrics_markdown_table(doc: Mapping) -> str:
             )
             lines.append("| " + " | ".join(row) + " |")
     return "\n".join(lines) + "\n"
+
+
+def consistency_markdown_table(doc: Mapping) -> str:
+    """Markdown table of the entries' "consistency" (gridnav.metrics.consistency): scenario,
+    estimator, average NEES (2 degrees of freedom: ideal 2), share inside the 95 % ellipse,
+    samples. "" when no entry has one."""
+    lines = []
+    for scenario in sorted(doc):
+        entry = doc[scenario]
+        table = entry.get(CONSISTENCY_KEY) if isinstance(entry, Mapping) else None
+        if not isinstance(table, Mapping):
+            continue
+        for key in [k for k in ESTIMATOR_KEYS if k in table]:
+            c = table[key]
+            nees = _number(c.get("nees"))
+            inside = _number(c.get("in_95_pct"))
+            lines.append("| " + " | ".join((
+                _cell(scenario), _cell(ESTIMATOR_LABELS.get(key, key)),
+                MISSING if nees is None else f"{nees:.3g}",
+                MISSING if inside is None else f"{inside:.1f}",
+                str(int(c.get("samples", 0))))) + " |")
+    if not lines:
+        return ""
+    head = ["| scenario | estimator | average NEES (ideal 2) | inside 95 % ellipse [%] | samples |",
+            "|---|---|---:|---:|---:|"]
+    return "\n".join(head + lines) + "\n"
 
 
 def _relative(artefact, out_dir: str) -> str:
@@ -157,6 +183,13 @@ def write_report(out_dir, doc: Mapping, artefacts: Sequence = (), notes: Sequenc
              "dead-reckoning estimates over the run, as a percentage of the distance travelled: "
              f"what the network itself adds to the integrated velocity. \"{MISSING}\" marks a "
              "value that is not defined for that row.", ""]
+    consistency = consistency_markdown_table(doc)
+    if consistency:
+        parts += ["## Covariance consistency", "", consistency.rstrip("\n"), "",
+                  "NEES: the position error's normalised squared length e^T S^-1 e against the reference, "
+                  "with S the estimator's published covariance (plus the fix's own covariance where the "
+                  "reference is withheld fixes); for an honest covariance it averages 2 and 95 % of the "
+                  "samples lie inside the 95 % ellipse (NEES <= 5.99). Larger: overconfident.", ""]
     artefacts = list(artefacts)
     if artefacts:
         parts += ["## Figures", ""]

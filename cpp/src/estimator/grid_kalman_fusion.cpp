@@ -62,12 +62,18 @@ void GridKalmanFusion::apply(const VelocityInterval& iv, double heading_var, Gri
   if (own_) {
     own_->apply(v_nominal, iv, heading_var);
   }
-  (void)mirror;  // without an own network the nominal is the mirror's, which moved by itself
+  // without an own network the nominal is the mirror's, which moved by itself
+  record(FusionHistoryStep::Kind::kPredict, position(mirror), F, Q);
 }
 
 void GridKalmanFusion::add_unknown_motion(double variance_m2) {
   P_(0, 0) += variance_m2;
   P_(1, 1) += variance_m2;
+  if (recording_ && variance_m2 > 0.0 && !history_.empty()) {  // a prediction with F = I (position held)
+    Matrix4d Q = Matrix4d::Zero();
+    Q(0, 0) = Q(1, 1) = variance_m2;
+    record(FusionHistoryStep::Kind::kPredict, history_.back().x.head<2>(), Matrix4d::Identity(), Q);
+  }
 }
 
 FixGate::Result GridKalmanFusion::apply_fix(const Eigen::Vector2d& z, const Eigen::Matrix2d& R, double ahead_time,
@@ -90,11 +96,13 @@ FixGate::Result GridKalmanFusion::apply_fix(const Eigen::Vector2d& z, const Eige
     heading_offset_ += delta(2);
     scale_ += delta(3);
     // The error state is reset to zero; its covariance is kept (the reset's Jacobian is ~I).
+    record(FusionHistoryStep::Kind::kUpdate, own_->position(), Matrix4d::Identity(), Matrix4d::Zero());
   } else if (result.decision == FixDecision::kRecovered) {
     own_->move(y);
     P_.topRows<2>().setZero();
     P_.leftCols<2>().setZero();
     P_.topLeftCorner<2, 2>() = R;
+    record(FusionHistoryStep::Kind::kUpdate, own_->position(), Matrix4d::Identity(), Matrix4d::Zero());
   }
   return result;
 }

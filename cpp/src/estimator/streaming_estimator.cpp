@@ -301,6 +301,7 @@ void StreamingEstimator::apply_fix(const PositionFix& fix, bool late) {
     const FixGate::Result r = core_.fusion->apply_fix(z, R, ahead_time, core_.fusion_gate, core_.grid,
                                                       gap_variance(core_.fusion_gap_since, fix.t));
     if (core_.fusion_gap_since) core_.fusion_gap_since = fix.t;  // the growth so far is in its P now
+    core_.fusion->stamp_history(fix.t);
     record.fusion = r.decision;
     record.fusion_mahalanobis = r.mahalanobis;
     count(r.decision, c.fusion_fixes_accepted, c.fusion_fixes_rejected, c.fusion_recoveries);
@@ -431,6 +432,7 @@ void StreamingEstimator::process(const DvlSample& s) {
     out.ekf_cov = core_.ekf->covariance_at(s.t);
   }
   if (core_.fusion) {
+    core_.fusion->stamp_history(s.t);  // the interval and the gap's end of this sample
     const GridKalmanFusion& f = *core_.fusion;
     out.has_fusion = true;
     out.fusion_xy = f.position(core_.grid);

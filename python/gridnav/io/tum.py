@@ -11,8 +11,11 @@ estimated and are written 0); the identity where it has none. Rows whose time or
 not finite are left out (TUM has no missing values), counted by :func:`write_tum`.
 
 :func:`write_run_tum` writes one file per estimator of a run (``grid.tum``, ``ekf.tum`` when
-the EKF ran, ``dead_reckoning.tum``) and ``reference.tum`` when the log has a reference (at the
-reference's own samples, not interpolated), atomically (:mod:`gridnav.outputs`).
+the EKF ran, ``dead_reckoning.tum``, ``fusion.tum`` where the fusion took fixes, ``smoothed.tum``
+where the run was smoothed) and ``reference.tum`` when the log has a reference (at the
+reference's own samples, not interpolated) or, without one, from the withheld fixes (at their
+own times; ``evo_ape tum reference.tum fusion.tum`` then works on a real log without truth),
+atomically (:mod:`gridnav.outputs`).
 """
 from __future__ import annotations
 
@@ -26,7 +29,7 @@ __all__ = ["TUM_FILES", "read_tum", "write_run_tum", "write_tum", "yaw_to_quater
 
 #: Estimator key (as in metrics.json) -> file name, and the reference's file name.
 TUM_FILES = {"grid": "grid.tum", "ekf": "ekf.tum", "dead_reckoning": "dead_reckoning.tum",
-             "reference": "reference.tum"}
+             "fusion": "fusion.tum", "smoothed": "smoothed.tum", "reference": "reference.tum"}
 
 
 def yaw_to_quaternion(yaw) -> np.ndarray:
@@ -108,16 +111,22 @@ def _column(values, n: int) -> np.ndarray:
     return np.where(np.isfinite(v), v, 0.0)
 
 
-def write_run_tum(folder, result, truth=None) -> List[str]:
+def write_run_tum(folder, result, truth=None, *, fusion: bool = False, reference_fixes=None) -> List[str]:
     """TUM files of a run into ``folder``: grid.tum, ekf.tum (when the EKF ran),
-    dead_reckoning.tum and, with a reference of 2 or more samples, reference.tum; returns the
-    paths written.
+    dead_reckoning.tum, fusion.tum (with fusion True, where result has it: the fusion took
+    fixes), smoothed.tum (where result.smoothed_xy is set as well) and, with a reference of 2
+    or more samples, reference.tum, else with reference_fixes (a
+    :class:`gridnav.data.PositionFixes`, the withheld fixes) reference.tum from them; returns
+    the paths written.
 
     result: a :class:`gridnav.pipeline.RunResult`. Positions: ``grid_xy``, ``ekf_xy``,
     ``dr_xy`` with z = ``result.z`` (the run's depth estimate, up; 0 where it has none).
     Orientation: ``result.heading`` for grid cells and dead reckoning (they integrate with that
-    heading), ``result.ekf_yaw`` for the EKF. truth: the log's reference
-    (:class:`gridnav.data.Trajectory`): its xy, z (0 where NaN) and yaw (identity where NaN).
+    heading), ``result.ekf_yaw`` for the EKF, ``result.heading`` plus the heading offset
+    (``heading_offset``, ``smoothed_heading_offset``) for the fusion and the smoother. truth: the
+    log's reference (:class:`gridnav.data.Trajectory`): its xy, z (0 where NaN) and yaw (identity
+    where NaN). Withheld fixes have no orientation (identity); their z where finite, else the
+    run's z interpolated to their times.
     """
     folder = Path(folder)
     t = np.asarray(result.t, dtype=float)
@@ -128,6 +137,14 @@ def write_run_tum(folder, result, truth=None) -> List[str]:
     series = [("grid", result.grid_xy, heading),
               ("ekf", result.ekf_xy, yaw_to_quaternion(result.ekf_yaw)) if ekf_ran else None,
               ("dead_reckoning", result.dr_xy, heading)]
+    fusion_xy = getattr(result, "fusion_xy", None)
+    if fusion and fusion_xy is not None:
+        yaw = np.asarray(result.heading, dtype=float)
+        series.append(("fusion", fusion_xy, yaw_to_quaternion(yaw + _column(result.heading_offset, n))))
+        smoothed_xy = getattr(result, "smoothed_xy", None)
+        if smoothed_xy is not None:
+            series.append(("smoothed", smoothed_xy,
+                           yaw_to_quaternion(yaw + _column(getattr(result, "smoothed_heading_offset", None), n))))
     files = []
     for entry in filter(None, series):
         key, xy, q = entry
@@ -144,5 +161,16 @@ def write_run_tum(folder, result, truth=None) -> List[str]:
                             yaw_to_quaternion(getattr(truth, "yaw", np.full(k, math.nan))),
                             comment="gridnav reference: timestamp tx ty tz qx qy qz qw "
                                     "(s, m world ENU, body orientation)")
+        files.append(path)
+    elif reference_fixes is not None and len(reference_fixes) > 0:
+        ft = np.asarray(reference_fixes.t, dtype=float)
+        fxyz = np.array(reference_fixes.xyz, dtype=float).reshape(len(ft), 3)
+        no_z = ~np.isfinite(fxyz[:, 2])
+        if np.any(no_z):
+            fxyz[no_z, 2] = np.interp(ft[no_z], t, z) if n else 0.0
+        path, _ = write_tum(folder / TUM_FILES["reference"], ft, fxyz, None,
+                            comment="gridnav reference: the position fixes withheld from the estimators "
+                                    "(--fix-period): timestamp tx ty tz qx qy qz qw (s, m world ENU; "
+                                    "no orientation: identity)")
         files.append(path)
     return files

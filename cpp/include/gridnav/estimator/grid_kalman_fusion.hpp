@@ -21,8 +21,11 @@
 // See docs/model.md, eqs. 77-82.
 #pragma once
 
+#include <cmath>
+#include <limits>
 #include <memory>
 #include <optional>
+#include <vector>
 
 #include <Eigen/Core>
 
@@ -39,6 +42,22 @@ struct FusionParams {
   double dvl_scale_std = 0.01;                              ///< prior std of s (relative)
   double dvl_scale_random_walk = 0.0;                       ///< 1/sqrt(s)
   double initial_position_std = 0.0;                        ///< m, prior std of delta_p per axis
+};
+
+/// One entry of the fusion's history (GridKalmanFusion::record_history): an interval's (or a
+/// gap's) prediction, or a fix's update.  x: the total state after the step, [position (m, ENU),
+/// heading offset psi_o (rad), DVL scale s]; P its covariance.  A prediction's F and Q are the
+/// error state's transition and process noise (eq. 79; a gap: F = I, Q its unknown motion); an
+/// update has F = I, Q = 0.  t (s): stamped by the caller (stamp_history), NaN until then.
+/// The offline smoother (gridnav.smoother, RtsSmoother) runs over this history.
+struct FusionHistoryStep {
+  enum class Kind { kPredict = 0, kUpdate = 1 };
+  Kind kind = Kind::kPredict;
+  double t = std::numeric_limits<double>::quiet_NaN();
+  Eigen::Matrix<double, 4, 4> F = Eigen::Matrix<double, 4, 4>::Identity();
+  Eigen::Matrix<double, 4, 4> Q = Eigen::Matrix<double, 4, 4>::Zero();
+  Eigen::Matrix<double, 4, 1> x = Eigen::Matrix<double, 4, 1>::Zero();
+  Eigen::Matrix<double, 4, 4> P = Eigen::Matrix<double, 4, 4>::Zero();
 };
 
 class GridKalmanFusion {
@@ -73,13 +92,37 @@ class GridKalmanFusion {
   bool has_own_network() const { return own_.has_value(); }
   const GridCellEstimate* own() const { return own_ ? &*own_ : nullptr; }
 
+  /// History recorder (off by default; off, it costs one test per step): every prediction and
+  /// update from here on is appended to history().  A copy of the fusion (a checkpoint) copies it.
+  void record_history(bool on) { recording_ = on; }
+  bool recording_history() const { return recording_; }
+  const std::vector<FusionHistoryStep>& history() const { return history_; }
+  /// Stamps the steps recorded since the last call with t (s).
+  void stamp_history(double t) {
+    for (std::size_t i = history_.size(); i-- > stamped_;) history_[i].t = t;
+    stamped_ = history_.size();
+  }
+
  private:
+  /// Appends a step (when recording) with the state as it is now; position: the nominal's.
+  void record(FusionHistoryStep::Kind kind, const Eigen::Vector2d& position, const Matrix4d& F, const Matrix4d& Q) {
+    if (!recording_) return;
+    FusionHistoryStep step;
+    step.kind = kind;
+    step.F = F, step.Q = Q, step.P = P_;
+    step.x << position, heading_offset_, scale_;
+    history_.push_back(step);
+  }
+
   FusionParams params_;
   std::optional<GridCellEstimate> own_;
   Matrix4d P_;
   double heading_offset_ = 0.0, scale_ = 0.0;
   Eigen::Vector2d velocity_ = Eigen::Vector2d::Zero();
   int held_intervals_ = 0;  // intervals the current DVL sample has been held over
+  bool recording_ = false;
+  std::vector<FusionHistoryStep> history_;
+  std::size_t stamped_ = 0;  // history_[0, stamped_) carry their time
 };
 
 }  // namespace gridnav

@@ -147,6 +147,12 @@ class StreamingEstimator {
   const Ekf* ekf() const { return core_.ekf ? &core_.ekf->filter() : nullptr; }
   /// The fusion, or nullptr when params().fusion is false.
   const GridKalmanFusion* fusion() const { return core_.fusion ? &*core_.fusion : nullptr; }
+  /// Turns the fusion's history recorder on or off (GridKalmanFusion::record_history; no effect
+  /// without the fusion).  For the offline smoother: switch it on before the first input.  Each
+  /// step is stamped with the time of the fix or DVL sample that made it.
+  void record_fusion_history(bool on) {
+    if (core_.fusion) core_.fusion->record_history(on);
+  }
   /// The current activity of one of the grid-cell estimate's modules (in the order of the modules:
   /// 0 is the finest for modules = M, the only one by default) as (ny x nx), row iy, column ix.
   Eigen::MatrixXd activity_grid(int module = 0) const;
