@@ -69,8 +69,8 @@ def line_log():
 # ----------------------------------------------------------------------------- scenarios
 
 def test_builtin_scenarios_load_with_paper_geometry():
-    assert builtin_scenarios() == ["circle", "lawnmower", "rectangle_waves", "survey_sparse",
-                                   "survey_usbl"]
+    assert builtin_scenarios() == ["circle", "compass_offset", "harbour_gnss", "lawnmower",
+                                   "rectangle_waves", "survey_sparse", "survey_usbl"]
     circle = load_scenario("circle")
     assert circle.name == "circle"
     assert circle.tank == (-3.0, 3.0, -2.0, 2.0)

@@ -14,6 +14,14 @@ constant. Truth z (up) = -d(t). Roll and pitch are zero, so the body z axis is t
 and the DVL's body z velocity gains w.
 
 When the profile is off, d(t) = D for all t and w = 0 (the model as it always was).
+
+Excursions (dive.excursions, independent of dive.enabled): short dives [s_i, s_i + L_i] of extra
+depth E = excursion_depth_m added to the depth above, each a trapezoid::
+
+    e_i(t) = min( r_d (t - s_i)^+ ,  r_a (s_i + L_i - t)^+ ,  E )      (0 outside the window)
+
+d(t) += sum_i e_i(t), w gains -de_i/dt (-r_d going down, +r_a coming up). A vehicle working near
+the surface that ducks under loses its GPS while d(t) > gps.max_depth_m.
 """
 from __future__ import annotations
 
@@ -41,6 +49,35 @@ class DepthProfile:
         self.span = self.hold_depth - self.surface
         self.ascent_start = float(ascent_start)
         self.back_at_surface = self.ascent_start + self.span / self.rate_up
+        self.excursions = [(float(a), float(b)) for a, b in p.excursions]
+        self.excursion_depth = float(p.excursion_depth_m)
+
+    @property
+    def varies(self) -> bool:
+        """True when the depth is not the constant D (the profile or excursions are on)."""
+        return self.enabled or bool(self.excursions)
+
+    def _excursion_branches(self, t: np.ndarray, start: float, length: float):
+        down = self.rate_down * np.maximum(0.0, t - start)
+        up = self.rate_up * np.maximum(0.0, start + length - t)
+        return down, up
+
+    def _excursion_depth(self, t: np.ndarray) -> np.ndarray:
+        extra = np.zeros(t.shape)
+        for start, length in self.excursions:
+            down, up = self._excursion_branches(t, start, length)
+            extra += np.minimum(np.minimum(down, up), self.excursion_depth)
+        return extra
+
+    def _excursion_w(self, t: np.ndarray) -> np.ndarray:
+        w = np.zeros(t.shape)
+        for start, length in self.excursions:
+            down, up = self._excursion_branches(t, start, length)
+            inside = (t >= start) & (t < start + length)
+            going_down = inside & (down < up) & (down < self.excursion_depth)
+            coming_up = inside & (up <= down) & (up < self.excursion_depth)
+            w += np.where(going_down, -self.rate_down, np.where(coming_up, self.rate_up, 0.0))
+        return w
 
     @staticmethod
     def start_hold_s(p: DiveParams, hold_depth: float) -> float:
@@ -79,9 +116,11 @@ class DepthProfile:
         """Depth below the still surface [m], positive down, at times t [s]."""
         t = np.asarray(t, dtype=float)
         if not self.enabled:
-            return np.full(t.shape, self.hold_depth)
-        down, up = self._branches(t)
-        return self.surface + np.minimum(np.minimum(down, up), self.span)
+            base = np.full(t.shape, self.hold_depth)
+        else:
+            down, up = self._branches(t)
+            base = self.surface + np.minimum(np.minimum(down, up), self.span)
+        return base + self._excursion_depth(t) if self.excursions else base
 
     def z(self, t) -> np.ndarray:
         """Height, up [m] (world ENU z) = -depth."""
@@ -92,11 +131,14 @@ class DepthProfile:
         (the slope of the branch that is the minimum, the right-hand slope at the corners)."""
         t = np.asarray(t, dtype=float)
         if not self.enabled:
-            return np.zeros(t.shape)
-        down, up = self._branches(t)
-        descending = (down < up) & (down < self.span) & (t >= self.dive_start)
-        ascending = (up <= down) & (t >= self.ascent_start) & (t < self.back_at_surface)
-        return np.where(descending, -self.rate_down, np.where(ascending, self.rate_up, 0.0))
+            base = np.zeros(t.shape)
+        else:
+            down, up = self._branches(t)
+            descending = (down < up) & (down < self.span) & (t >= self.dive_start)
+            ascending = (up <= down) & (t >= self.ascent_start) & (t < self.back_at_surface)
+            base = np.where(descending, -self.rate_down,
+                            np.where(ascending, self.rate_up, 0.0))
+        return base + self._excursion_w(t) if self.excursions else base
 
     def summary(self) -> dict:
         return {"enabled": self.enabled, "hold_depth_m": self.hold_depth,
@@ -104,4 +146,6 @@ class DepthProfile:
                 "bottom_reached_s": (self.dive_start + self.span / self.rate_down
                                      if self.enabled else None),
                 "ascent_start_s": self.ascent_start if self.enabled else None,
-                "surface_reached_s": self.back_at_surface if self.enabled else None}
+                "surface_reached_s": self.back_at_surface if self.enabled else None,
+                **({"excursions": [[a, b] for a, b in self.excursions],
+                    "excursion_depth_m": self.excursion_depth} if self.excursions else {})}

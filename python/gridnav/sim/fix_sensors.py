@@ -34,9 +34,17 @@ Independent random streams (children of the USBL SeedSequence, in this order): r
 bearing noise, wander, jumps, dropouts, outages, latency. Changing one parameter therefore
 leaves the draws of the other error sources alone.
 
-GPS (GpsParams): fixes at j / rate_hz while the depth is below max_depth_m (antenna out of the
-water), fix = (x, y) + N(0, noise_std^2 I), z NaN (horizontal only), cov diag(s^2, s^2) with the
-z row and column NaN; arrival = t + latency_s.
+GPS (GpsParams): epochs at j / rate_hz; a fix while the depth is below max_depth_m (antenna out
+of the water) and the epoch is not dropped, fix = (x, y) + g(t) + N(0, noise_std^2 I), z NaN
+(horizontal only), cov diag(s^2, s^2) with s^2 = noise_std^2 + error_std^2 (a receiver reports
+its total error, not its correlation) and the z row and column NaN; arrival = t + latency_s.
+g(t) is a first-order Gauss-Markov error per horizontal axis (error_std_m, error_tau_s; the same
+discretisation as the USBL wander, run over every epoch, submerged ones too, so the error seen
+after a dive has decorrelated as the time under water says). Dropped: independently with
+probability dropout_prob, and during outages (Poisson starts at outage_rate_per_h, lengths
+exponential with mean outage_mean_s). The correlated error and the drops come from their own
+stream (err_seq; children in this order: error, dropouts, outages), so the white noise draws
+are those of a log without them.
 
 Depth (DepthSensorParams): depth_k = d(t_k) + offset_m + N(0, noise_std^2) at k / rate_hz,
 var = noise_std^2 (the offset is not reported).
@@ -44,7 +52,7 @@ var = noise_std^2 (the offset is not reported).
 from __future__ import annotations
 
 import math
-from typing import List, Tuple
+from typing import List, Optional, Tuple
 
 import numpy as np
 
@@ -166,20 +174,42 @@ def measure_usbl(t: np.ndarray, xyz: np.ndarray, p: UsblParams, t_end: float,
 
 
 def measure_gps(t: np.ndarray, xy: np.ndarray, depth: np.ndarray, p: GpsParams,
-                rng: np.random.Generator) -> Tuple[PositionFixes, dict]:
-    """GPS fixes at the times t (n,) where depth (n,) [m] < p.max_depth_m, from the true
-    horizontal positions xy (n, 2) [m, ENU]."""
+                rng: np.random.Generator, t_end: Optional[float] = None,
+                err_seq: Optional[np.random.SeedSequence] = None) -> Tuple[PositionFixes, dict]:
+    """GPS fixes at the times t (n,) where depth (n,) [m] < p.max_depth_m and the epoch is not
+    dropped, from the true horizontal positions xy (n, 2) [m, ENU] (model: module docstring).
+    err_seq: the stream of the correlated error and the drops (needed when any is on);
+    t_end: the run's end [s] for the outages (default t[-1])."""
     n = len(t)
     noise = rng.standard_normal((n, 2)) * p.noise_std_m  # drawn for every time: reproducible
     up = depth < p.max_depth_m
+    extra = p.error_std_m > 0.0 or p.dropout_prob > 0.0 or p.outage_rate_per_h > 0.0
+    error = np.zeros((n, 2))
+    info = {}
+    if extra:
+        if err_seq is None:
+            raise ValueError("gps.error_std_m, gps.dropout_prob or gps.outage_rate_per_h > 0 "
+                             "needs err_seq (their stream)")
+        err_rng, drop_rng, outage_rng = (np.random.default_rng(c) for c in err_seq.spawn(3))
+        error = gauss_markov(t, p.error_std_m, p.error_tau_s, err_rng)
+        dropped = drop_rng.random(n) < p.dropout_prob
+        end = float(t[-1]) if t_end is None and n else float(t_end or 0.0)
+        in_outage, outages = outage_mask(t, p.outage_rate_per_h, p.outage_mean_s, end,
+                                         outage_rng)
+        info = {"gps_surface_epochs": int(np.count_nonzero(up)),
+                "gps_dropped_random": int(np.count_nonzero(up & dropped)),
+                "gps_dropped_outage": int(np.count_nonzero(up & in_outage & ~dropped)),
+                "gps_outages": outages,
+                "gps_error_max_m": float(np.hypot(*error.T).max()) if n else None}
+        up = up & ~dropped & ~in_outage
     k = int(np.count_nonzero(up))
     xyz = np.full((k, 3), np.nan)
-    xyz[:, :2] = xy[up] + noise[up]
+    xyz[:, :2] = xy[up] + error[up] + noise[up]
     cov = np.full((k, 3, 3), np.nan)
-    cov[:, :2, :2] = np.eye(2) * p.noise_std_m ** 2
+    cov[:, :2, :2] = np.eye(2) * (p.noise_std_m ** 2 + p.error_std_m ** 2)
     fixes = PositionFixes(t=t[up], xyz=xyz, cov=cov, source=[GPS_SOURCE] * k,
                           arrival=t[up] + p.latency_s)
-    return fixes, {"gps_epochs": int(n), "gps_fixes": k}
+    return fixes, {"gps_epochs": int(n), "gps_fixes": k, **info}
 
 
 def measure_depth(t: np.ndarray, depth: np.ndarray, p: DepthSensorParams,

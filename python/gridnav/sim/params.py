@@ -35,6 +35,12 @@ Sources quoted in the field documentation:
   a Water Linked Underwater GPS (U1 locator); fine position noise up to about 2 m and
   occasional jumps of 20 m or more (figures as given with the task, not checked against the
   post).
+* [RL-T1] robot_localization's test1.bag (cra-ros-pkg/robot_localization, BSD), in
+  shared/data/robot_localization_test1: a Husky with real GPS whose IMU heading sits about
+  110 deg from ENU and wanders by tens of degrees over 395 s; measured here by aligning its
+  dead-reckoned track to its GPS in windows (docs/simulator_parameters.md).
+* [H17] issue 17: five harbour runs of a small ROV (Water Linked A50 at about 5 Hz with
+  repeated telemetry, GNSS with reported std 0.3-0.6 m), figures as given with the issue.
 * [BR-Bar30] Blue Robotics Bar30 pressure/depth sensor (MS5837-30BA): 0.2 mbar (2 mm of
   water) resolution.
 """
@@ -279,6 +285,11 @@ class DvlParams:
                                      lo=0.01, hi=100.0)
     max_velocity_mps: float = param(2.0, "m/s", "A50 velocity limit [WL-A50]; invalid pings "
                                     "carry uniform garbage in +-this range", lo=0.1, hi=20.0)
+    repeat_prob: float = param(0.0, "", "probability per ping that the message repeats the "
+                               "previous message's sample (velocity, covariance, validity) "
+                               "under the new ping's time stamp: the new measurement is lost, "
+                               "the driver re-sends the last report (seen at about 5 Hz in "
+                               "A50 harbour logs [H17]); 0 = off", lo=0.0, hi=0.5)
 
 
 @dataclass
@@ -303,6 +314,14 @@ class ImuParams:
                                    "calibration)", lo=-10.0, hi=10.0)
     gyro_bias_rw_deg_s_per_sqrt_s: float = param(0.0005, "deg/s/sqrt(s)", "gyro bias random "
                                                  "walk (in-run instability)", lo=0.0, hi=1.0)
+    yaw_wander_std_deg: float = param(0.0, "deg", "stationary std of a slow heading-offset "
+                                      "wander (first-order Gauss-Markov, magnetic disturbance "
+                                      "of a compass beside thrusters and batteries); 15 deg "
+                                      "matches the wheeled robot's bag [RL-T1]; 0 = off",
+                                      lo=0.0, hi=90.0)
+    yaw_wander_tau_s: float = param(120.0, "s", "correlation time of the heading wander "
+                                    "(120 s: the bag's offset changes by tens of degrees over "
+                                    "a few minutes [RL-T1])", lo=1.0, hi=1e6)
     report_variance: bool = param(True, "", "fill yaw_var / yaw_rate_var with the white-noise "
                                   "variances (bias and drift are not reported, as on a real "
                                   "AHRS); False leaves them NaN", kind=BOOL)
@@ -336,6 +355,14 @@ class DiveParams:
                                    "when gps.enabled)", lo=0.0, hi=1e5)
     surface_end_s: float = param(60.0, "s", "time at the surface after the ascent", lo=0.0,
                                  hi=1e5)
+    excursions: list = param([], "s", "short dives [[start_s, length_s], ...] from the "
+                             "current depth, e.g. a vehicle working near the surface ducking "
+                             "under (no GPS while deeper than gps.max_depth_m); each goes "
+                             "excursion_depth_m further down at descent_rate_mps and back up "
+                             "at ascent_rate_mps within its length; independent of enabled",
+                             kind=XY_LIST)
+    excursion_depth_m: float = param(2.0, "m", "extra depth of each excursion (reached when "
+                                     "the excursion is long enough)", lo=0.01, hi=1e3)
 
 
 @dataclass
@@ -409,6 +436,19 @@ class GpsParams:
                                "above the water)", lo=0.0, hi=10.0)
     latency_s: float = param(0.1, "s", "delay from measurement to arrival (our assumption)",
                              lo=0.0, hi=10.0)
+    error_std_m: float = param(0.0, "m", "stationary std per horizontal axis of a "
+                               "time-correlated error (first-order Gauss-Markov: multipath, "
+                               "atmosphere, satellite geometry) added to the white noise; "
+                               "0.5 m for a small receiver near a harbour wall [H17]; 0 = off",
+                               lo=0.0, hi=100.0)
+    error_tau_s: float = param(60.0, "s", "correlation time of the correlated error (60 s "
+                               "[H17])", lo=1.0, hi=1e6)
+    dropout_prob: float = param(0.0, "", "probability per epoch of no fix at the surface "
+                                "(spray, wave wash over the antenna); 0 = off", lo=0.0, hi=0.9)
+    outage_rate_per_h: float = param(0.0, "1/h", "rate of multi-second outages at the surface "
+                                     "(Poisson starts); 0 = off", lo=0.0, hi=1000.0)
+    outage_mean_s: float = param(10.0, "s", "mean outage length (exponential)", lo=0.1,
+                                 hi=1e4)
 
 
 @dataclass

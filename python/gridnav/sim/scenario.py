@@ -389,6 +389,26 @@ def _validate_cross(s: Scenario) -> None:
             raise ValueError(f"dive.surface_depth_m = {dive.surface_depth_m:g} m must not exceed "
                              f"the dive depth disturbance.vehicle_depth_m = "
                              f"{d.vehicle_depth_m:g} m")
+    if dive.excursions:
+        if d.wave_height_m > 0.0:
+            raise ValueError("dive.excursions need calm water (disturbance.wave_height_m = 0): "
+                             "the wave model is for a vehicle at a constant depth")
+        previous_end = -math.inf
+        for i, (start, length) in enumerate(sorted(dive.excursions)):
+            if start < 0.0 or length <= 0.0:
+                raise ValueError(f"dive.excursions[{i}] = [{start:g}, {length:g}] must have "
+                                 "start_s >= 0 and length_s > 0")
+            if start < previous_end:
+                raise ValueError(f"dive.excursions[{i}] = [{start:g}, {length:g}] overlaps the "
+                                 f"excursion before it (ends at {previous_end:g} s)")
+            previous_end = start + length
+        deepest = d.vehicle_depth_m + dive.excursion_depth_m
+        if d.water_depth_m - deepest < 0.05:
+            raise ValueError(f"dive.excursion_depth_m = {dive.excursion_depth_m:g} m below "
+                             f"disturbance.vehicle_depth_m = {d.vehicle_depth_m:g} m leaves "
+                             f"{d.water_depth_m - deepest:g} m above the floor in "
+                             f"disturbance.water_depth_m = {d.water_depth_m:g} m; the A50 "
+                             "needs >= 0.05 m")
     u = s.usbl
     if u.jump_max_m < u.jump_min_m:
         raise ValueError(f"usbl.jump_max_m = {u.jump_max_m:g} must be >= usbl.jump_min_m = "

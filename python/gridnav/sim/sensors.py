@@ -18,22 +18,31 @@ c = cov_report_factor for valid pings, diag(V^2/3) (the garbage variance) for in
 ones; figure of merit fom = c s_h (valid) or V / sqrt(3) (invalid); altitude =
 water depth - vehicle depth on a flat floor (NaN when invalid).
 
+Repeated telemetry (repeat_prob = p_r): each ping after the first, independently with
+probability p_r, carries the previous message's sample (velocity, covariance, fom, validity,
+altitude) under its own time stamp, as a driver that re-sends its last report when the new
+one is late; a repeat can follow a repeat. Drawn from a separate stream (repeat_rng).
+
 AHRS heading at t_j = j / rate_hz, world ENU, wrapped to (-pi, pi]::
 
-    yaw_meas = wrap(psi + b0 + drift * t + B(t) + n_psi)
+    yaw_meas = wrap(psi + b0 + drift * t + B(t) + W(t) + n_psi)
 
-B a random walk (yaw_bias_rw), n_psi white. Gyro yaw rate: r + b_g + B_g(t) + n_r.
+B a random walk (yaw_bias_rw), n_psi white, W a first-order Gauss-Markov wander (magnetic
+disturbance; yaw_wander_std_deg = sigma_w, yaw_wander_tau_s = tau_w, started stationary,
+exact discretisation W_j = a W_{j-1} + sqrt(1 - a^2) sigma_w w_j, a = exp(-dt / tau_w), drawn
+from a separate stream, wander_rng). The gyro does not see W (a magnetic error). Gyro yaw rate: r + b_g + B_g(t) + n_r.
 Reported variances (report_variance): the white-noise variances only, as an AHRS does.
 """
 from __future__ import annotations
 
 import math
-from typing import Tuple
+from typing import Optional, Tuple
 
 import numpy as np
 
 from ..angles import wrap_angle
 from ..data import DvlSamples, ImuSamples
+from .fix_sensors import gauss_markov
 from .params import DvlParams, ImuParams
 
 
@@ -64,13 +73,28 @@ def invalid_mask(n: int, fraction: float, burst_mean: float,
     return out
 
 
+def repeat_source(n: int, prob: float, rng: Optional[np.random.Generator]) -> np.ndarray:
+    """(n,) int: index of the ping whose sample message i carries (i itself, or the source of
+    message i - 1 when message i repeats it, with probability prob for i >= 1)."""
+    src = np.arange(n)
+    if prob <= 0.0 or n < 2 or rng is None:
+        return src
+    repeat = rng.random(n) < prob
+    repeat[0] = False
+    for i in np.flatnonzero(repeat):  # in order: a repeat of a repeat carries the older sample
+        src[i] = src[i - 1]
+    return src
+
+
 def measure_dvl(t: np.ndarray, nu_body: np.ndarray, yaw_rate: np.ndarray, p: DvlParams,
                 waves_on: bool, altitude_m: float,
-                rng: np.random.Generator) -> Tuple[DvlSamples, dict]:
+                rng: np.random.Generator,
+                repeat_rng: Optional[np.random.Generator] = None) -> Tuple[DvlSamples, dict]:
     """DVL samples from the truth at the ping times.
 
     t: (n,) s. nu_body: (n, 3) true velocity over ground, body FLU [m/s]. yaw_rate: (n,)
-    rad/s. Returns the samples and counters for the report.
+    rad/s. repeat_rng: the stream of the repeated-telemetry draws (needed when
+    p.repeat_prob > 0). Returns the samples and counters for the report.
     """
     n = len(t)
     factor = p.wave_noise_factor if waves_on else 1.0
@@ -102,9 +126,19 @@ def measure_dvl(t: np.ndarray, nu_body: np.ndarray, yaw_rate: np.ndarray, p: Dvl
     cov[invalid] = np.eye(3) * garbage_var
     fom = np.where(invalid, math.sqrt(garbage_var), p.cov_report_factor * std[0])
     altitude = np.where(invalid, np.nan, altitude_m)
-    samples = DvlSamples(t=t, v_body=meas, valid=~invalid, cov=cov, fom=fom,
+    valid = ~invalid
+    if p.repeat_prob > 0.0:
+        if repeat_rng is None:
+            raise ValueError("dvl.repeat_prob > 0 needs repeat_rng (the repeats' stream)")
+        src = repeat_source(n, p.repeat_prob, repeat_rng)
+        meas, valid, cov, fom = meas[src], valid[src], cov[src], fom[src]
+        altitude = np.broadcast_to(altitude, (n,))[src]
+    else:
+        src = np.arange(n)
+    samples = DvlSamples(t=t, v_body=meas, valid=valid, cov=cov, fom=fom,
                          altitude=altitude)
-    counts = {"dvl_samples": int(n), "dvl_invalid": int(invalid.sum()),
+    counts = {"dvl_samples": int(n), "dvl_repeated": int(np.count_nonzero(src != np.arange(n))),
+              "dvl_invalid": int(invalid.sum()),
               "dvl_invalid_fraction": float(invalid.mean()) if n else 0.0,
               "dvl_invalid_fraction_expected": float(invalid_fraction),
               "dvl_noise_std_mps": [float(x) for x in std]}
@@ -112,9 +146,12 @@ def measure_dvl(t: np.ndarray, nu_body: np.ndarray, yaw_rate: np.ndarray, p: Dvl
 
 
 def measure_imu(t: np.ndarray, yaw: np.ndarray, yaw_rate: np.ndarray, p: ImuParams,
-                rng: np.random.Generator) -> Tuple[ImuSamples, dict]:
+                rng: np.random.Generator,
+                wander_rng: Optional[np.random.Generator] = None) -> Tuple[ImuSamples, dict]:
     """AHRS heading and gyro yaw rate at times t (m,) s from true yaw (rad, unwrapped or
-    not) and yaw rate (rad/s). Returns the samples and the true biases for the report."""
+    not) and yaw rate (rad/s). wander_rng: the stream of the heading wander (needed when
+    p.yaw_wander_std_deg > 0). Returns the samples and the true biases for the report
+    (imu_heading_error_deg: the whole heading error b0 + drift t + B + W at the ends)."""
     m = len(t)
     dt = 1.0 / p.rate_hz
     deg = math.pi / 180.0
@@ -127,6 +164,12 @@ def measure_imu(t: np.ndarray, yaw: np.ndarray, yaw_rate: np.ndarray, p: ImuPara
     yaw_bias = (p.yaw_bias_deg * deg + p.yaw_drift_deg_per_min * deg / 60.0 * t
                 + np.cumsum(rw_yaw))
     rate_bias = p.gyro_bias_deg_s * deg + np.cumsum(rw_rate)
+    if p.yaw_wander_std_deg > 0.0:
+        if wander_rng is None:
+            raise ValueError("imu.yaw_wander_std_deg > 0 needs wander_rng (the wander's stream)")
+        wander = gauss_markov(t, p.yaw_wander_std_deg * deg, p.yaw_wander_tau_s, wander_rng,
+                              dims=1)[:, 0]
+        yaw_bias = yaw_bias + wander
     yaw_meas = wrap_angle(yaw + yaw_bias + white_yaw)
     rate_meas = yaw_rate + rate_bias + white_rate
     if p.report_variance:
@@ -137,6 +180,9 @@ def measure_imu(t: np.ndarray, yaw: np.ndarray, yaw_rate: np.ndarray, p: ImuPara
     samples = ImuSamples(t=t, yaw=yaw_meas, yaw_rate=rate_meas, yaw_var=yaw_var,
                          yaw_rate_var=rate_var)
     info = {"imu_samples": int(m),
+            "imu_yaw_bias_start_deg": float(np.degrees(yaw_bias[0])) if m else 0.0,
             "imu_yaw_bias_end_deg": float(np.degrees(yaw_bias[-1])) if m else 0.0,
+            "imu_yaw_bias_range_deg": ([float(np.degrees(yaw_bias.min())),
+                                        float(np.degrees(yaw_bias.max()))] if m else None),
             "imu_gyro_bias_end_deg_s": float(np.degrees(rate_bias[-1])) if m else 0.0}
     return samples, info

@@ -26,7 +26,9 @@ WGS-84 datum of the ENU frame (the bag writer turns GPS fixes into NavSatFix wit
 Random streams: numpy SeedSequence(seed) spawns independent children for the wave
 phases, the DVL and the IMU, so changing e.g. the IMU rate leaves the DVL noise alone. The
 USBL, GPS and depth sensor streams are spawned after them (spawn keys 3, 4, 5), so the first
-three, and every log of a scenario without the new sensors, are unchanged.
+three, and every log of a scenario without the new sensors, are unchanged. The heading wander,
+the GPS correlated error and drops, and the DVL's repeated telemetry (issue 17) come from keys
+6, 7, 8: off by default, and turning one on changes no other stream's draws.
 """
 from __future__ import annotations
 
@@ -166,6 +168,9 @@ def simulate(scenario: Scenario, seed: Optional[int] = None,
     root = np.random.SeedSequence(seed)
     wave_seq, dvl_seq, imu_seq = root.spawn(3)
     usbl_seq, gps_seq, depth_seq = root.spawn(3)  # after the first three: those stay as they were
+    # Issue 17's error models, spawned after those (keys 6-8): off by default, and when on they
+    # leave every other stream's draws alone.
+    wander_seq, gps_err_seq, repeat_seq = root.spawn(3)
     water = WaterField(scenario.disturbance, np.random.default_rng(wave_seq))
 
     arrays, ctrl, t_done = _integrate(scenario, water, progress)
@@ -180,18 +185,20 @@ def simulate(scenario: Scenario, seed: Optional[int] = None,
 
     t_dvl = sample_times(scenario.dvl.rate_hz, t_end, scenario.dvl.time_offset_s)
     _, _, _, r_dvl, nu_dvl = _truth_at(t_dvl, arrays, water)
-    if profile.enabled:
+    if profile.varies:
         nu_dvl[:, 2] += profile.vertical_velocity(t_dvl)
         altitude = d.water_depth_m - profile.depth(t_dvl)
     else:
         altitude = d.water_depth_m - d.vehicle_depth_m
     dvl, dvl_counts = measure_dvl(t_dvl, nu_dvl, r_dvl, scenario.dvl, water.waves_on,
-                                  altitude, np.random.default_rng(dvl_seq))
+                                  altitude, np.random.default_rng(dvl_seq),
+                                  repeat_rng=np.random.default_rng(repeat_seq))
 
     t_imu = sample_times(scenario.imu.rate_hz, t_end)
     _, _, psi_imu, r_imu, _ = _truth_at(t_imu, arrays, water)
     imu, imu_info = measure_imu(t_imu, psi_imu, r_imu, scenario.imu,
-                                np.random.default_rng(imu_seq))
+                                np.random.default_rng(imu_seq),
+                                wander_rng=np.random.default_rng(wander_seq))
 
     fix_parts, fix_info = [], {}
     if scenario.usbl.enabled:
@@ -206,7 +213,8 @@ def simulate(scenario: Scenario, seed: Optional[int] = None,
         t_gps = sample_times(scenario.gps.rate_hz, t_end)
         xg, yg, _, _, _ = _truth_at(t_gps, arrays, water)
         gps, gps_info = measure_gps(t_gps, np.column_stack([xg, yg]), profile.depth(t_gps),
-                                    scenario.gps, np.random.default_rng(gps_seq))
+                                    scenario.gps, np.random.default_rng(gps_seq),
+                                    t_end=t_end, err_seq=gps_err_seq)
         fix_parts.append((gps, np.zeros(len(gps), dtype=bool)))
         fix_info.update(gps_info)
         if len(gps) == 0:
@@ -231,7 +239,10 @@ def simulate(scenario: Scenario, seed: Optional[int] = None,
         "seed": seed,
         "seeds": {"root": seed, "waves": list(wave_seq.spawn_key), "dvl": list(dvl_seq.spawn_key),
                   "imu": list(imu_seq.spawn_key), "usbl": list(usbl_seq.spawn_key),
-                  "gps": list(gps_seq.spawn_key), "depth": list(depth_seq.spawn_key)},
+                  "gps": list(gps_seq.spawn_key), "depth": list(depth_seq.spawn_key),
+                  "imu_wander": list(wander_seq.spawn_key),
+                  "gps_error": list(gps_err_seq.spawn_key),
+                  "dvl_repeat": list(repeat_seq.spawn_key)},
         "duration_s": t_end,
         "steps": int(len(arrays[0]) - 1),
         "path_kind": scenario.path.kind,
