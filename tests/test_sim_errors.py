@@ -206,7 +206,7 @@ def test_compass_offset_scenario():
     assert r["distance_m"] > 150.0
     # Heading 110 deg off, wandering by tens of degrees around it.
     lo, hi = r["imu_yaw_bias_range_deg"]
-    assert 70.0 < lo < 110.0 < hi < 150.0 and hi - lo > 15.0
+    assert 30.0 < lo < 110.0 < hi < 190.0 and hi - lo > 30.0
     assert np.all(log.truth.z > -0.3)                       # on the surface
     f = log.fixes
     assert set(f.source) == {"gps"}

@@ -316,12 +316,14 @@ class ImuParams:
                                                  "walk (in-run instability)", lo=0.0, hi=1.0)
     yaw_wander_std_deg: float = param(0.0, "deg", "stationary std of a slow heading-offset "
                                       "wander (first-order Gauss-Markov, magnetic disturbance "
-                                      "of a compass beside thrusters and batteries); 15 deg "
-                                      "matches the wheeled robot's bag [RL-T1]; 0 = off",
+                                      "of a compass beside thrusters and batteries); 25 deg "
+                                      "with 120 s reproduces the wandering offset of the "
+                                      "wheeled robot's bag [RL-T1]; 0 = off",
                                       lo=0.0, hi=90.0)
     yaw_wander_tau_s: float = param(120.0, "s", "correlation time of the heading wander "
-                                    "(120 s: the bag's offset changes by tens of degrees over "
-                                    "a few minutes [RL-T1])", lo=1.0, hi=1e6)
+                                    "(120 s, the issue's figure: the bag's offset changes by "
+                                    "tens of degrees within minutes [RL-T1]; one 395 s record "
+                                    "does not pin it down)", lo=1.0, hi=1e6)
     report_variance: bool = param(True, "", "fill yaw_var / yaw_rate_var with the white-noise "
                                   "variances (bias and drift are not reported, as on a real "
                                   "AHRS); False leaves them NaN", kind=BOOL)
