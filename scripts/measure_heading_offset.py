@@ -12,7 +12,8 @@ whose track spans less than --min-span metres are skipped (the rotation is unobs
 Prints the windows' offsets, their mean and std, the range and a first-order Gauss-Markov fit
 of the offset series (std about the mean; the lag at which the autocorrelation of the windows'
 offsets falls below 1/e), what one global rotation leaves, and with --gm what a Gauss-Markov
-wander of a given std and correlation time shows through the same windows. Used for the shared robot_localization bag (docs/simulator_parameters.md):
+wander of a given std and correlation time shows through the same windows. Used for the shared
+robot_localization bag (docs/simulator_parameters.md):
 
     python scripts/measure_heading_offset.py ../shared/data/robot_localization_test1/test1.bag \\
         --dvl-topic /husky_velocity_controller/odom --imu-topic /imu/data \\
