@@ -138,6 +138,13 @@ def consistency_of(entry: dict, estimator: str) -> dict:
                     if kind in k.lower():
                         found[f"{prefix}{k}"] = float(v)
     walk(entry.get(estimator, {}) or {})
+    # metrics.json's own form (gridnav.metrics.consistency): entry["consistency"][estimator] =
+    # {"nees": mean NEES, "in_95_pct": % inside the 95 % ellipse}.
+    own = (entry.get("consistency") or {}).get(estimator) or {}
+    if own.get("nees") is not None:
+        found["nees"] = float(own["nees"])
+    if own.get("in_95_pct") is not None:
+        found["coverage"] = float(own["in_95_pct"]) / 100.0
     return found
 
 

@@ -23,7 +23,7 @@ void bind_smoother(py::module_& m) {
   py::class_<RtsSmoother>(m, "RtsSmoother", R"doc(
 Fixed-interval Rauch-Tung-Striebel smoother (Rauch, Tung, Striebel 1965; Saerkkae 2013): the
 backward pass over a Kalman filter's recorded history, for a state of any dimension n
-(docs/model.md, eqs. 104-106).  The states may be an error-state filter's total states.)doc")
+(docs/model.md, eqs. 110-112).  The states may be an error-state filter's total states.)doc")
       .def(py::init<int>(), py::arg("dim"), "dim: the state dimension n (>= 1).")
       .def_property_readonly("dim", &RtsSmoother::dim)
       .def(

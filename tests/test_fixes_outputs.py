@@ -72,7 +72,8 @@ def test_withheld_fixes_are_the_reference_without_truth(no_truth):
         assert m["max_error_m"] == pytest.approx(float(err.max()), rel=1e-12)
         assert m["final_error_m"] == pytest.approx(float(err[-1]), rel=1e-12)
         assert m["distance_m"] == pytest.approx(gm.path_length(r.dr_xy))  # not the noisy fixes' path
-    assert set(run.entry) == {"grid", "ekf", "fusion", "dead_reckoning", "grid_vs_dead_reckoning_pct"}
+    assert set(run.entry) == {"grid", "ekf", "fusion", "dead_reckoning", "grid_vs_dead_reckoning_pct",
+                              "consistency"}
     # The estimators start at the first fed fix, with its std.
     cfg = r.config
     assert tuple(cfg.initial_position) == pytest.approx(tuple(f.xyz[0, :2]))

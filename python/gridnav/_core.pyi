@@ -1465,7 +1465,7 @@ class RtsSmoother:
     """
     Fixed-interval Rauch-Tung-Striebel smoother (Rauch, Tung, Striebel 1965; Saerkkae 2013): the
     backward pass over a Kalman filter's recorded history, for a state of any dimension n
-    (docs/model.md, eqs. 104-106).  The states may be an error-state filter's total states.
+    (docs/model.md, eqs. 110-112).  The states may be an error-state filter's total states.
     """
     def __init__(self, dim: typing.SupportsInt | typing.SupportsIndex) -> None:
         """

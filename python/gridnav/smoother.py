@@ -6,7 +6,7 @@ interval the error state's transition F and process noise Q with the predicted t
 (position, heading offset, DVL scale) and covariance, per fix taken the updated ones.
 :func:`smooth_fusion_history` turns the history into time points (one per prediction; a fix's
 update replaces its point's filtered state) and runs the C++ :class:`gridnav._core.RtsSmoother`
-over them (docs/model.md, eqs. 104-107); :func:`smoothed_at` gives the smoothed position and
+over them (docs/model.md, eqs. 110-113); :func:`smoothed_at` gives the smoothed position and
 covariance at each output of the run.
 
 Only what the fusion was fed enters the history, so fixes withheld by ``fix_period`` never reach

@@ -50,7 +50,7 @@ void RtsSmoother::smooth() {
   P_smooth_.assign(P_filt_.begin(), P_filt_.end());
   for (std::size_t i = n; i-- > 1;) {
     const std::size_t k = i - 1;  // smooth k from k + 1 = i
-    // C_k = P_k|k F^T P_k+1|k^-1 (eq. 104), by a solve with the symmetric P_k+1|k.
+    // C_k = P_k|k F^T P_k+1|k^-1 (eq. 110), by a solve with the symmetric P_k+1|k.
     const Eigen::MatrixXd PFt = P_filt_[k] * F_[i].transpose();
     const Eigen::LDLT<Eigen::MatrixXd> ldlt(P_pred_[i]);
     if (ldlt.info() != Eigen::Success || !ldlt.isPositive())
@@ -62,8 +62,8 @@ void RtsSmoother::smooth() {
       const Eigen::MatrixXd pinv = P_pred_[i].completeOrthogonalDecomposition().pseudoInverse();
       C = PFt * pinv;
     }
-    x_smooth_[k] = x_filt_[k] + C * (x_smooth_[i] - x_pred_[i]);                              // eq. 105
-    const Eigen::MatrixXd Pk = P_filt_[k] + C * (P_smooth_[i] - P_pred_[i]) * C.transpose();  // eq. 106
+    x_smooth_[k] = x_filt_[k] + C * (x_smooth_[i] - x_pred_[i]);                              // eq. 111
+    const Eigen::MatrixXd Pk = P_filt_[k] + C * (P_smooth_[i] - P_pred_[i]) * C.transpose();  // eq. 112
     P_smooth_[k] = 0.5 * (Pk + Pk.transpose());
   }
 }

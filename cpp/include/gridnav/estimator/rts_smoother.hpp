@@ -3,7 +3,7 @@
 // a backward pass over a forward Kalman filter's recorded history.  Generic in the state
 // dimension n: the filter gives, per time point k = 0 ... N-1, its filtered state x_k|k and
 // covariance P_k|k, and for k >= 1 the prediction x_k|k-1, P_k|k-1 and the transition F_k
-// (Jacobian) that took x_k-1|k-1 there.  The pass (docs/model.md, eqs. 104-106):
+// (Jacobian) that took x_k-1|k-1 there.  The pass (docs/model.md, eqs. 110-112):
 //     C_k     = P_k|k F_k+1^T P_k+1|k^-1
 //     x_k|N   = x_k|k + C_k (x_k+1|N - x_k+1|k)
 //     P_k|N   = P_k|k + C_k (P_k+1|N - P_k+1|k) C_k^T
