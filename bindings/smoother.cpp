@@ -1,6 +1,9 @@
 // Python binding of the fixed-interval RTS smoother: gridnav._core.RtsSmoother (wraps
 // gridnav::RtsSmoother, cpp/include/gridnav/estimator/rts_smoother.hpp).
 #include <string>
+#include <vector>
+
+#include <pybind11/stl.h>
 
 #include "common.hpp"
 #include "gridnav/estimator/rts_smoother.hpp"
@@ -24,8 +27,11 @@ void bind_smoother(py::module_& m) {
 Fixed-interval Rauch-Tung-Striebel smoother (Rauch, Tung, Striebel 1965; Saerkkae 2013): the
 backward pass over a Kalman filter's recorded history, for a state of any dimension n
 (docs/model.md, eqs. 110-112).  The states may be an error-state filter's total states.)doc")
-      .def(py::init<int>(), py::arg("dim"), "dim: the state dimension n (>= 1).")
+      .def(py::init<int, std::vector<int>>(), py::arg("dim"), py::arg("angles") = std::vector<int>(),
+           "dim: the state dimension n (>= 1); angles: indices of the components that are angles (rad),\n"
+           "whose smoothing differences are wrapped to [-pi, pi].")
       .def_property_readonly("dim", &RtsSmoother::dim)
+      .def_property_readonly("angles", &RtsSmoother::angles)
       .def(
           "smooth",
           [](RtsSmoother& s, ArrayLike F, ArrayLike x_pred, ArrayLike P_pred, ArrayLike x_filt, ArrayLike P_filt) {

@@ -99,6 +99,31 @@ def test_rts_smoother_equals_batch_least_squares():
         _core.RtsSmoother(2).smooth(np.broadcast_to(F, (N, 2, 2)), xp, bad, xf, Pf)
 
 
+def test_angle_components_may_be_kept_wrapped():
+    """A filter that keeps an angle wrapped (its update at point 4 wrapped it by -2 pi, that at 7
+    back): with the component named as an angle the smoothed states equal the unwrapped case's
+    modulo 2 pi; without, they do not."""
+    rng = np.random.default_rng(5)
+    N = 10
+    F, Q = np.array([[1.0, 0.5], [0.0, 1.0]]), np.diag([0.01, 0.02])
+    H, R = np.array([[1.0, 0.0]]), np.array([[0.05]])
+    ys = [np.array([3.0 + 0.05 * k + 0.2 * rng.normal()]) for k in range(N)]
+    xp, Pp, xf, Pf = _kalman(F, Q, H, R, np.array([3.0, 0.1]), np.eye(2), ys, [True] * N)
+    Fs = np.broadcast_to(F, (N, 2, 2))
+    ref, ref_P = _core.RtsSmoother(2).smooth(Fs, xp, Pp, xf, Pf)
+    xp_w, xf_w = xp.copy(), xf.copy()
+    xf_w[4:7, 0] -= 2 * np.pi  # filtered at 4-6 and predicted at 5-7 held as angle - 2 pi
+    xp_w[5:8, 0] -= 2 * np.pi
+    xs, Ps = _core.RtsSmoother(2, angles=[0]).smooth(Fs, xp_w, Pp, xf_w, Pf)
+    np.testing.assert_allclose(np.remainder(xs[:, 0] - ref[:, 0] + np.pi, 2 * np.pi) - np.pi, 0.0, atol=1e-9)
+    np.testing.assert_allclose(xs[:, 1], ref[:, 1], atol=1e-9)
+    np.testing.assert_allclose(Ps, ref_P, atol=1e-12)
+    unwrapped, _ = _core.RtsSmoother(2).smooth(Fs, xp_w, Pp, xf_w, Pf)
+    assert np.max(np.abs(unwrapped[:, 1] - ref[:, 1])) > 0.1
+    with pytest.raises(ValueError, match=r"angles must be indices in \[0, 1\]"):
+        _core.RtsSmoother(2, angles=[2])
+
+
 def test_nees_of_a_correctly_specified_linear_case_lies_within_its_chi_square_bounds():
     """200 independent runs of a 2-D random walk observed in noise: the filter's and the smoother's
     NEES (gridnav.metrics.consistency) at one time over the runs average chi2(2 R) / R, inside its

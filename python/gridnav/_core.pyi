@@ -1467,9 +1467,10 @@ class RtsSmoother:
     backward pass over a Kalman filter's recorded history, for a state of any dimension n
     (docs/model.md, eqs. 110-112).  The states may be an error-state filter's total states.
     """
-    def __init__(self, dim: typing.SupportsInt | typing.SupportsIndex) -> None:
+    def __init__(self, dim: typing.SupportsInt | typing.SupportsIndex, angles: collections.abc.Sequence[typing.SupportsInt | typing.SupportsIndex] = []) -> None:
         """
-        dim: the state dimension n (>= 1).
+        dim: the state dimension n (>= 1); angles: indices of the components that are angles (rad),
+        whose smoothing differences are wrapped to [-pi, pi].
         """
     def smooth(self, F: numpy.typing.ArrayLike, x_pred: numpy.typing.ArrayLike, P_pred: numpy.typing.ArrayLike, x_filt: numpy.typing.ArrayLike, P_filt: numpy.typing.ArrayLike) -> tuple[numpy.typing.NDArray[numpy.float64], numpy.typing.NDArray[numpy.float64]]:
         """
@@ -1480,6 +1481,9 @@ class RtsSmoother:
         ValueError on a wrong shape or a non-finite value; RuntimeError when a predicted covariance
         is not positive semi-definite.
         """
+    @property
+    def angles(self) -> list[int]:
+        ...
     @property
     def dim(self) -> int:
         ...

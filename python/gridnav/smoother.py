@@ -65,7 +65,7 @@ def smooth_fusion_history(history: Mapping[str, np.ndarray]) -> SmoothedHistory:
     starts[0] = True
     first = np.flatnonzero(starts)                 # the first step of each point
     last = np.r_[first[1:] - 1, m - 1]             # its last step: the filtered state
-    smoother = _core.RtsSmoother(4)
+    smoother = _core.RtsSmoother(4, angles=[2])  # the heading offset may be kept wrapped
     xs, Ps = smoother.smooth(F[first], x[first], P[first], x[last], P[last])
     return SmoothedHistory(t=t[last], x=xs, P=Ps, x_filt=x[last], P_filt=P[last])
 

@@ -1,16 +1,24 @@
 // See gridnav/estimator/rts_smoother.hpp.
 #include "gridnav/estimator/rts_smoother.hpp"
 
+#include <cmath>
 #include <stdexcept>
 #include <string>
+#include <utility>
 
 #include <Eigen/Cholesky>
 #include <Eigen/QR>
 
+#include "gridnav/constants.hpp"
+
 namespace gridnav {
 
-RtsSmoother::RtsSmoother(int dim) : dim_(dim) {
+RtsSmoother::RtsSmoother(int dim, std::vector<int> angles) : dim_(dim), angles_(std::move(angles)) {
   if (dim < 1) throw std::invalid_argument("dim must be >= 1 (the state dimension), got " + std::to_string(dim));
+  for (int a : angles_)
+    if (a < 0 || a >= dim)
+      throw std::invalid_argument("angles must be indices in [0, " + std::to_string(dim - 1) + "], got " +
+                                  std::to_string(a));
 }
 
 void RtsSmoother::check(const Eigen::MatrixXd& m, int rows, int cols, const char* name) const {
@@ -62,7 +70,9 @@ void RtsSmoother::smooth() {
       const Eigen::MatrixXd pinv = P_pred_[i].completeOrthogonalDecomposition().pseudoInverse();
       C = PFt * pinv;
     }
-    x_smooth_[k] = x_filt_[k] + C * (x_smooth_[i] - x_pred_[i]);                              // eq. 111
+    Eigen::VectorXd innovation = x_smooth_[i] - x_pred_[i];
+    for (int a : angles_) innovation[a] = std::remainder(innovation[a], 2.0 * kPi);
+    x_smooth_[k] = x_filt_[k] + C * innovation;                                               // eq. 111
     const Eigen::MatrixXd Pk = P_filt_[k] + C * (P_smooth_[i] - P_pred_[i]) * C.transpose();  // eq. 112
     P_smooth_[k] = 0.5 * (Pk + Pk.transpose());
   }

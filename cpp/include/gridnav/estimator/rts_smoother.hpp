@@ -9,7 +9,8 @@
 //     P_k|N   = P_k|k + C_k (P_k+1|N - P_k+1|k) C_k^T
 // with x_N-1|N = x_N-1|N-1.  The states may be total states of an error-state filter (the
 // difference x_k+1|N - x_k+1|k is then the error state's smoothed value at k+1); nothing here
-// assumes linear dynamics beyond the Jacobians given.
+// assumes linear dynamics beyond the Jacobians given.  Components named as angles (rad) have
+// that difference wrapped to [-pi, pi], so a filter may keep them wrapped.
 #pragma once
 
 #include <vector>
@@ -20,10 +21,12 @@ namespace gridnav {
 
 class RtsSmoother {
  public:
-  /// dim: the state dimension n (>= 1; std::invalid_argument otherwise).
-  explicit RtsSmoother(int dim);
+  /// dim: the state dimension n (>= 1); angles: indices of components that are angles (rad),
+  /// each in [0, n).  std::invalid_argument otherwise.
+  explicit RtsSmoother(int dim, std::vector<int> angles = {});
 
   int dim() const { return dim_; }
+  const std::vector<int>& angles() const { return angles_; }
   std::size_t size() const { return x_filt_.size(); }
 
   /// The first time point: its filtered state and covariance.  Clears what was there.
@@ -43,6 +46,7 @@ class RtsSmoother {
  private:
   void check(const Eigen::MatrixXd& m, int rows, int cols, const char* name) const;
   int dim_;
+  std::vector<int> angles_;
   std::vector<Eigen::MatrixXd> F_, P_pred_, P_filt_;
   std::vector<Eigen::VectorXd> x_pred_, x_filt_;
   std::vector<Eigen::VectorXd> x_smooth_;
