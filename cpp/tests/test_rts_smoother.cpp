@@ -127,8 +127,8 @@ TEST(RtsSmoother, RejectsWrongSizesNonFiniteValuesAndPushBeforeStart) {
 
 TEST(FusionHistory, OffByDefaultAndRecordsPredictionsAndUpdatesWhenOn) {
   gridnav::EstimatorParams p;
-  p.settle_steps = 50;
-  p.max_settle_steps = 2000;
+  p.network.nx = p.network.ny = 20;
+  p.integrator.settle_steps = 50;
   for (bool on : {false, true}) {
     gridnav::StreamingEstimator est(p);
     est.record_fusion_history(on);
