@@ -100,7 +100,14 @@ def test_demo_writes_every_artefact(tmp_path, capsys):
     out = tmp_path / "demo"
     assert cli.main(["demo", "-o", str(out), "-q"]) == 0
     doc = json.loads((out / "metrics.json").read_text())
-    assert set(doc) == {"circle", "rectangle_waves"}
+    assert set(doc) == {"circle", "rectangle_waves", "harbour_gnss"}
+    # The fix-aided section: one fix per 20 s fed; the fusion beside grid and EKF, its heading
+    # offset drawn against the simulated truth (the note gives the figures).
+    harbour = doc.pop("harbour_gnss")
+    assert set(harbour) == {"grid", "ekf", "fusion", "dead_reckoning", "grid_vs_dead_reckoning_pct"}
+    assert harbour["fusion"]["rmse_m"] < harbour["dead_reckoning"]["rmse_m"]
+    for kind in ("trajectories", "errors", "fusion"):
+        assert (out / "harbour_gnss" / f"harbour_gnss_{kind}.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     for name, entry in doc.items():
         assert set(entry) == {"grid", "ekf", "dead_reckoning", "grid_vs_dead_reckoning_pct"}
         for est in ("grid", "ekf", "dead_reckoning"):
@@ -111,6 +118,8 @@ def test_demo_writes_every_artefact(tmp_path, capsys):
             assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     report = (out / "report.md").read_text()
     assert "circle" in report and "rectangle_waves" in report
+    assert "harbour_gnss: fusion heading offset against the simulated truth: final" in report
+    assert "12 fed to the estimators, 351 withheld" in report
     printed = capsys.readouterr().out
     assert "| circle | grid cells |" in printed
 

@@ -236,3 +236,19 @@ def test_harbour_gnss_scenario_runs_with_a_bag(tmp_path):
     assert not np.any((t > 80.0) & (t < 90.0)) and not np.any((t > 175.0) & (t < 180.0))
     assert 2.0 * 240 * 0.7 < len(t) < 2.0 * 240
     assert np.min(log.truth.z) == pytest.approx(-2.15, abs=0.01)
+
+
+def test_true_heading_offset_is_what_the_estimators_should_add():
+    from gridnav.sim import true_heading_offset
+    quiet = {"duration_s": 30.0, "imu.yaw_bias_deg": 130.0, "imu.yaw_drift_deg_per_min": 0.0,
+             "imu.yaw_bias_rw_deg_per_sqrt_min": 0.0, "imu.yaw_noise_std_deg": 0.0,
+             "dvl.mount_yaw_error_deg": 2.0}
+    log = simulate(load_scenario("circle", quiet), seed=1)
+    t = log.dvl.t
+    # AHRS 130 deg ahead, DVL velocity turned 2 deg clockwise: add -130 + 2 deg to the AHRS yaw.
+    np.testing.assert_allclose(np.degrees(true_heading_offset(log, t)), -128.0, atol=1e-6)
+    log = simulate(load_scenario("circle", {**quiet, "imu.yaw_wander_std_deg": 10.0}), seed=1)
+    wander = np.degrees(true_heading_offset(log, t)) + 128.0
+    assert 0.5 < np.ptp(wander) < 40.0
+    import dataclasses
+    assert true_heading_offset(dataclasses.replace(log, truth=None), t) is None

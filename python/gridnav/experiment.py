@@ -38,9 +38,14 @@ from .data import PositionFixes, SensorLog
 from .outputs import atomic_path, staged_folder
 from .pipeline import EstimatorConfig, RunResult, run_log
 
-__all__ = ["RunOutput", "evaluate", "write_run_artefacts", "run_scenario", "demo", "DEMO_SCENARIOS"]
+__all__ = ["RunOutput", "evaluate", "write_run_artefacts", "run_scenario", "demo", "DEMO_SCENARIOS",
+           "DEMO_FIX_SCENARIO", "DEMO_FIX_PERIOD_S"]
 
 DEMO_SCENARIOS = ("circle", "rectangle_waves")
+#: The demo's fix-aided section: a harbour run near the surface with one GNSS fix per 20 s fed (the
+#: rest withheld), AHRS 20 deg off plus a wander (issue 17's error models).
+DEMO_FIX_SCENARIO = "harbour_gnss"
+DEMO_FIX_PERIOD_S = 20.0
 
 #: Simulated bags start at this ROS time (s), not 0: a zero stamp means "unset" to ROS 1 (readers
 #: and the node replace it by the receive time) and a /clock of 0 means no time yet.
@@ -242,10 +247,11 @@ def write_run_artefacts(out_dir: Path, run: RunOutput, log: SensorLog, tank=None
         files.append(plots.plot_differences(out_dir / f"{prefix}_differences.png", r.t, diffs,
                                             title=f"{run.name}: distance between estimates", fix_times=fix_times))
     if run.fusion_ran and r.heading_offset is not None:
+        from .sim import true_heading_offset  # the simulated truth of the offset (None for a real log)
         files.append(plots.plot_fusion_states(
             out_dir / f"{prefix}_fusion.png", r.t, r.heading_offset, r.heading_offset_var, r.dvl_scale,
             r.dvl_scale_var, title=f"{run.name}: grid-Kalman fusion estimates (\u00b11 sigma)",
-            fix_times=fix_times))
+            fix_times=fix_times, true_heading_offset=true_heading_offset(log, r.t)))
     if r.snapshots:
         times = np.array([s[0] for s in r.snapshots]) - r.t[0]
         acts = np.stack([s[1] for s in r.snapshots])
@@ -373,25 +379,56 @@ def _moved(path, stage: Path, final: Path) -> str:
         return str(path)
 
 
+def heading_offset_note(run: RunOutput, log: SensorLog) -> Optional[str]:
+    """A line on the fusion's heading offset against the simulated truth (None without either)."""
+    from .sim import true_heading_offset
+    r = run.result
+    if not run.fusion_ran or r.heading_offset is None:
+        return None
+    truth = true_heading_offset(log, r.t)
+    if truth is None:
+        return None
+    err = np.angle(np.exp(1j * (r.heading_offset - truth)))
+    late = r.t >= r.t[0] + 0.5 * (r.t[-1] - r.t[0])
+    inside = np.abs(err) <= 2.0 * np.sqrt(np.maximum(r.heading_offset_var, 0.0))
+    return (f"{run.name}: fusion heading offset against the simulated truth: final {np.degrees(r.heading_offset[-1]):.1f}"
+            f" deg (truth {np.degrees(truth[-1]):.1f} deg, std {np.degrees(np.sqrt(r.heading_offset_var[-1])):.1f} deg);"
+            f" rms error over the second half {np.degrees(np.sqrt(np.mean(err[late] ** 2))):.1f} deg; truth inside"
+            f" the +-2 sigma band {100.0 * np.mean(inside):.0f} % of the time")
+
+
 def demo(out_dir, seed: int = 1, show_progress: bool = True, scenarios: Sequence[str] = DEMO_SCENARIOS,
-         animate: bool = False) -> dict:
-    """Both paper experiments end to end; returns the metrics document written to out_dir."""
+         animate: bool = False, fix_scenario: Optional[str] = DEMO_FIX_SCENARIO) -> dict:
+    """Both paper experiments end to end, then a fix-aided run (fix_scenario at one fix per
+    DEMO_FIX_PERIOD_S fed, None: none); returns the metrics document written to out_dir."""
     out_dir = Path(out_dir)
     with staged_folder(out_dir) as stage:  # swapped in as a whole when every file is written
         runs = [run_scenario(name, stage / name, seed=seed, show_progress=show_progress, write_metrics=False,
                              animate=animate)
                 for name in scenarios]
-        doc = {r.name: r.entry for r in runs}
-        files = [f for r in runs for f in r.artefacts]
+        fix_runs = [run_scenario(fix_scenario, stage / fix_scenario, seed=seed, show_progress=show_progress,
+                                 write_metrics=False, animate=animate, fix_period=DEMO_FIX_PERIOD_S)
+                    ] if fix_scenario else []
+        doc = {r.name: r.entry for r in runs + fix_runs}
+        files = [f for r in runs + fix_runs for f in r.artefacts]
         from .analysis.demo import write_demo_rate_maps  # rate maps: the circle run and a short dense survey
         files += write_demo_rate_maps(stage, runs, seed=seed, show_progress=show_progress)
         from .analysis.demo import write_demo_module_rate_maps  # rate maps of cells of three grid modules
         files += write_demo_module_rate_maps(stage, seed=seed)
         files.append(gm.write_metrics_json(doc, stage / "metrics.json"))
-        notes = [n for r in runs for n in r.notes]
+        notes = [n for r in runs + fix_runs for n in r.notes]
+        for run in fix_runs:
+            from .sim import load_scenario, simulate
+            note = heading_offset_note(run, simulate(load_scenario(run.name), seed=seed))
+            notes.append(f"Fix-aided section: {run.name} with one fix per {DEMO_FIX_PERIOD_S:g} s fed and the rest "
+                         "withheld; grid cells, EKF and the grid-Kalman fusion side by side against the truth "
+                         f"({run.name}/{run.name}_trajectories.png, _errors.png), and the fusion's heading offset "
+                         f"and DVL scale with the simulated truth of the offset ({run.name}/{run.name}_fusion.png)."
+                         + (f" {note}." if note else ""))
         notes.append("Grid cells and dead reckoning integrate the same DVL velocities rotated by the same "
                      "interpolated AHRS heading; the EKF fuses the same samples (robot_localization-style "
                      "constant-velocity model). grid_vs_dead_reckoning_pct is the largest distance between the "
                      "grid-cell and dead-reckoning paths, as a percentage of the distance travelled.")
-        report.write_report(stage, doc, files, notes, title="gridnav demo: the paper's tank experiments")
+        title = "gridnav demo: the paper's tank experiments" + (" and a fix-aided harbour run" if fix_runs else "")
+        report.write_report(stage, doc, files, notes, title=title)
     return doc

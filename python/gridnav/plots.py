@@ -339,13 +339,15 @@ def plot_differences(path, t, diffs: Mapping, title: str = "", *, distance_m=Non
 
 # --------------------------------------------------------------------------- fusion states
 def plot_fusion_states(path, t, heading_offset, heading_offset_var, dvl_scale, dvl_scale_var,
-                       title: str = "", *, fix_times=None) -> str:
+                       title: str = "", *, fix_times=None, true_heading_offset=None) -> str:
     """The grid-Kalman fusion's estimates over time, each with its +-1 sigma band: the heading
     offset (rad in, drawn in deg) and the relative DVL scale error (drawn in %), on two stacked
     axes sharing the time axis.
 
     t: (n,) s; heading_offset (n,) rad, heading_offset_var (n,) rad^2, dvl_scale (n,) (relative,
-    0 = none), dvl_scale_var (n,); fix_times: as for :func:`plot_errors`. Returns `path`.
+    0 = none), dvl_scale_var (n,); fix_times: as for :func:`plot_errors`; true_heading_offset:
+    (n,) rad, the simulated truth of the heading offset (:func:`gridnav.sim.true_heading_offset`),
+    drawn dashed over the estimate, or None. Returns `path`.
     """
     t = _finite("t", t, "(n,) [s]", 1)
     series = {}
@@ -358,6 +360,13 @@ def plot_fusion_states(path, t, heading_offset, heading_offset_var, dvl_scale, d
     for name in ("heading_offset_var", "dvl_scale_var"):
         if np.any(series[name] < 0):
             raise ValueError(f"{name} must be >= 0 (a variance)")
+    truth = None
+    if true_heading_offset is not None:
+        truth = _finite("true_heading_offset", true_heading_offset, "(n,)", 1)
+        if len(truth) != len(t):
+            raise ValueError(f"true_heading_offset has {len(truth)} samples but t has {len(t)}")
+        # Drawn next to the estimate: the same turn (the estimate is not wrapped).
+        truth = series["heading_offset"] + np.angle(np.exp(1j * (truth - series["heading_offset"])))
     colour = ESTIMATOR_STYLES["fusion"][1]
     fig = _new_figure(8.0, 5.4)
     axes = fig.subplots(2, 1, sharex=True)
@@ -369,20 +378,26 @@ def plot_fusion_states(path, t, heading_offset, heading_offset_var, dvl_scale, d
     for ax, value, sigma, ylabel, label in rows:
         ax.fill_between(t, value - sigma, value + sigma, color=colour, alpha=0.22, linewidth=0)
         ax.plot(t, value, color=colour, linewidth=1.4)
+        if truth is not None and ax is axes[0]:
+            ax.plot(t, np.degrees(truth), color="k", linestyle="--", linewidth=1.1)
         ax.axhline(0.0, color="0.6", linewidth=0.8, zorder=0)
         ax.set_ylabel(ylabel)
         ax.grid(True, color="0.9", linewidth=0.8)
         # The band at the start is the prior (30 deg by default): keep the estimate readable.
         settled = sigma[len(sigma) // 10:] if len(sigma) > 10 else sigma
         span = max(float(np.max(np.abs(value))), 3.0 * float(np.median(settled)), 1e-6)
+        if truth is not None and ax is axes[0]:
+            span = max(span, float(np.max(np.abs(np.degrees(truth)))))
         ax.set_ylim(-1.3 * span, 1.3 * span)
         rug = _fix_rug(ax, fix_times)
         handles = handles or rug
-    handles = [Line2D([], [], color=colour, linewidth=1.4, label="estimate"),
-               Rectangle((0, 0), 1, 1, facecolor=colour, alpha=0.22, label="\u00b11 sigma")] + handles
+    handles = ([Line2D([], [], color=colour, linewidth=1.4, label="estimate"),
+                Rectangle((0, 0), 1, 1, facecolor=colour, alpha=0.22, label="\u00b11 sigma")]
+               + ([Line2D([], [], color="k", linestyle="--", linewidth=1.1, label="heading offset: simulated truth")]
+                  if truth is not None else []) + handles)
     # One legend above the axes: never hides data.
-    axes[0].legend(handles=handles, loc="lower left", bbox_to_anchor=(0.0, 1.01), ncol=len(handles),
-                   frameon=False, borderaxespad=0.0, fontsize=9)
+    axes[0].legend(handles=handles, loc="lower left", bbox_to_anchor=(0.0, 1.01),
+                   ncol=len(handles) if truth is None else 3, frameon=False, borderaxespad=0.0, fontsize=9)
     axes[1].set_xlabel("time [s]")
     if title:
         fig.suptitle(_text(title))

@@ -271,3 +271,21 @@ def simulate(scenario: Scenario, seed: Optional[int] = None,
                           "the path and controller")
     return SensorLog(dvl=dvl, imu=imu, truth=truth, name=scenario.name, report=report,
                      fixes=fixes, depth=depth)
+
+
+def true_heading_offset(log: SensorLog, t) -> Optional[np.ndarray]:
+    """The heading offset [rad] at times t (s) that, added to the log's AHRS yaw, turns the DVL
+    velocity into the true direction over ground: wrap(psi_true + delta - yaw_AHRS), delta the
+    DVL mounting yaw error (the reported velocity is turned by -delta), the AHRS yaw and the truth
+    interpolated on their unwrapped angles. The quantity the grid-Kalman fusion's heading offset
+    estimates (EstimatorConfig.heading_offset's sense). None for a log that is not a simulation
+    (no truth yaw or no simulator parameters in its report)."""
+    params = (log.report or {}).get("parameters") if log.report else None
+    if (log.truth is None or log.truth.yaw is None or len(log.truth) < 2 or not params
+            or "dvl" not in params or len(log.imu) < 2):
+        return None
+    t = np.asarray(t, dtype=float)
+    psi = np.interp(t, log.truth.t, np.unwrap(log.truth.yaw))
+    yaw = np.interp(t, log.imu.t, np.unwrap(log.imu.yaw))
+    delta = math.radians(float(params["dvl"].get("mount_yaw_error_deg", 0.0)))
+    return wrap_angle(psi + delta - yaw)
