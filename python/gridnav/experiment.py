@@ -391,8 +391,9 @@ def heading_offset_note(run: RunOutput, log: SensorLog) -> Optional[str]:
     err = np.angle(np.exp(1j * (r.heading_offset - truth)))
     late = r.t >= r.t[0] + 0.5 * (r.t[-1] - r.t[0])
     inside = np.abs(err) <= 2.0 * np.sqrt(np.maximum(r.heading_offset_var, 0.0))
-    return (f"{run.name}: fusion heading offset against the simulated truth: final {np.degrees(r.heading_offset[-1]):.1f}"
-            f" deg (truth {np.degrees(truth[-1]):.1f} deg, std {np.degrees(np.sqrt(r.heading_offset_var[-1])):.1f} deg);"
+    final, std = np.degrees(r.heading_offset[-1]), np.degrees(np.sqrt(r.heading_offset_var[-1]))
+    return (f"{run.name}: fusion heading offset against the simulated truth: final {final:.1f}"
+            f" deg (truth {np.degrees(truth[-1]):.1f} deg, std {std:.1f} deg);"
             f" rms error over the second half {np.degrees(np.sqrt(np.mean(err[late] ** 2))):.1f} deg; truth inside"
             f" the +-2 sigma band {100.0 * np.mean(inside):.0f} % of the time")
 
