@@ -279,6 +279,9 @@ def main() -> int:
     parser.add_argument("--only-issue17", action="store_true",
                         help="only issue 17's new scenarios and the real log (no survey runs)")
     parser.add_argument("--bag", default=str(SHARED_BAG), help="robot_localization's test1.bag")
+    parser.add_argument("--wander", type=float, nargs=2, metavar=("STD_DEG", "TAU_S"), default=None,
+                        help="also print the survey figures with this AHRS heading wander (imu.yaw_wander_std_deg, "
+                             "imu.yaw_wander_tau_s; e.g. 15 120): no target, for information")
     args = parser.parse_args()
     seeds = [1, 2] if args.quick else args.seeds
     started = time.perf_counter()
@@ -296,6 +299,18 @@ def main() -> int:
             for s, runs in results.items()}
     survey_consistency = [(s, seed, est, figures) for s, runs in results.items()
                           for seed, run in zip(seeds, runs) for est, figures in run["consistency"].items()]
+    if args.wander:
+        wander = {"imu.yaw_wander_std_deg": args.wander[0], "imu.yaw_wander_tau_s": args.wander[1]}
+        print(f"# Surveys with a heading wander ({args.wander[0]:g} deg, {args.wander[1]:g} s): RMSE [m], seeds {seeds}"
+              "\n\n| scenario | " + " | ".join(ESTIMATORS) + " |\n|---|" + "---:|" * len(ESTIMATORS))
+        for scenario in ("survey_usbl", "survey_sparse"):
+            runs = []
+            for seed in seeds:
+                log = simulate(load_scenario(scenario, wander), seed=seed)
+                runs.append(evaluate(log, start_config(log)))
+            print(f"| {scenario} | " + " | ".join(f"{np.mean([r[e]['rmse'] for r in runs]):.3f}" for e in ESTIMATORS)
+                  + " |")
+        print()
     print(f"# Absolute fixes: seeds {seeds}, means (bench/bench_fixes.py)\n")
     print("| scenario | estimator | RMSE [m] | first 10 min | last 10 min | final [m] | jumps rejected "
           "| good fixes rejected |")

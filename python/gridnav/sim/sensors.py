@@ -30,7 +30,8 @@ AHRS heading at t_j = j / rate_hz, world ENU, wrapped to (-pi, pi]::
 B a random walk (yaw_bias_rw), n_psi white, W a first-order Gauss-Markov wander (magnetic
 disturbance; yaw_wander_std_deg = sigma_w, yaw_wander_tau_s = tau_w, started stationary,
 exact discretisation W_j = a W_{j-1} + sqrt(1 - a^2) sigma_w w_j, a = exp(-dt / tau_w), drawn
-from a separate stream, wander_rng). The gyro does not see W (a magnetic error). Gyro yaw rate: r + b_g + B_g(t) + n_r.
+from a separate stream, wander_rng). The gyro does not see W (a magnetic error). Gyro yaw
+rate: r + b_g + B_g(t) + n_r.
 Reported variances (report_variance): the white-noise variances only, as an AHRS does.
 """
 from __future__ import annotations
@@ -151,7 +152,8 @@ def measure_imu(t: np.ndarray, yaw: np.ndarray, yaw_rate: np.ndarray, p: ImuPara
     """AHRS heading and gyro yaw rate at times t (m,) s from true yaw (rad, unwrapped or
     not) and yaw rate (rad/s). wander_rng: the stream of the heading wander (needed when
     p.yaw_wander_std_deg > 0). Returns the samples and the true biases for the report
-    (imu_heading_error_deg: the whole heading error b0 + drift t + B + W at the ends)."""
+    (imu_yaw_bias_start_deg, imu_yaw_bias_end_deg, imu_yaw_bias_range_deg: the whole heading
+    error b0 + drift t + B + W at the ends and its range)."""
     m = len(t)
     dt = 1.0 / p.rate_hz
     deg = math.pi / 180.0
