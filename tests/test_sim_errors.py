@@ -252,3 +252,17 @@ def test_true_heading_offset_is_what_the_estimators_should_add():
     assert 0.5 < np.ptp(wander) < 40.0
     import dataclasses
     assert true_heading_offset(dataclasses.replace(log, truth=None), t) is None
+
+
+def test_set_takes_arrays_on_the_command_line(tmp_path, capsys):
+    from gridnav import cli
+    out = tmp_path / "c"
+    assert cli.main(["simulate", "circle", "-o", str(out), "-q", "--duration", "20",
+                     "--set", "dive.excursions=[[5, 10]]", "--set", "dive.excursion_depth_m=0.5"]) == 0
+    import json
+    entry = json.loads((out / "metrics.json").read_text())["circle"]
+    assert entry["grid"]["rmse_m"] < 0.5
+    assert cli._parse_sets(["dive.excursions=[]"], "--set") == {"dive.excursions": []}
+    assert cli.main(["simulate", "circle", "-o", str(tmp_path / "d"), "-q",
+                     "--set", "dive.excursions=[[5,10"]) == 2
+    assert "--set dive.excursions: '[[5,10' is not an array" in capsys.readouterr().err

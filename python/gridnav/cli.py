@@ -11,6 +11,12 @@ __all__ = ["main"]
 
 
 def _parse_value(text: str):
+    if text.startswith("["):  # a JSON / TOML array, e.g. dive.excursions=[[70,30],[165,25]] or []
+        import json
+        try:
+            return json.loads(text)
+        except ValueError:
+            raise ValueError(f"{text!r} is not an array: write it as JSON, e.g. [[70, 30], [165, 25]]") from None
     if "," in text:  # a list, e.g. initial_position=1.5,0 or a covariance diagonal
         return [_parse_value(part.strip()) for part in text.split(",")]
     for cast in (int, float):
@@ -43,7 +49,10 @@ def _parse_sets(items: Optional[List[str]], what: str) -> dict:
         if "=" not in item:
             raise ValueError(f"{what} expects KEY=VALUE, got {item!r}")
         key, value = item.split("=", 1)
-        out[key.strip()] = _parse_value(value.strip())
+        try:
+            out[key.strip()] = _parse_value(value.strip())
+        except ValueError as exc:
+            raise ValueError(f"{what} {key.strip()}: {exc}") from None
     return out
 
 
