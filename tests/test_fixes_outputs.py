@@ -177,6 +177,15 @@ def test_fusion_plot_and_fix_markers(tmp_path):
         plots.plot_fusion_states(tmp_path / "g.png", t, t, -np.ones(201), t, t)
     with pytest.raises(ValueError, match="dvl_scale"):
         plots.plot_fusion_states(tmp_path / "g.png", t, t, t, t[:-1], t)
+    # The simulated truth of the heading offset, drawn over the estimate (issue 17's demo).
+    args = (t, np.radians(2) * (1 - np.exp(-t / 20)), np.full(201, 1e-4), 0.005 * np.ones(201), np.full(201, 1e-6))
+    with_truth = plots.plot_fusion_states(tmp_path / "h.png", *args, true_heading_offset=np.radians(3) + 0 * t)
+    without = plots.plot_fusion_states(tmp_path / "i.png", *args)
+    assert open(with_truth, "rb").read() != open(without, "rb").read()
+    with pytest.raises(ValueError, match="true_heading_offset has 200 samples"):
+        plots.plot_fusion_states(tmp_path / "g.png", *args, true_heading_offset=t[:-1])
+    with pytest.raises(ValueError, match="true_heading_offset"):
+        plots.plot_fusion_states(tmp_path / "g.png", *args, true_heading_offset=np.full(201, np.nan))
     xy = np.c_[t, t]
     path = plots.plot_trajectories(tmp_path / "t.png", None, None, {"grid": xy},
                                    fixes={"accepted": xy[::10], "rejected": xy[:2] + 5, "withheld": xy[5::10]},
