@@ -64,8 +64,19 @@ def gm_window_stats(sigma_deg, tau_s, duration_s, window_s, step_s, records=1000
     offsets = mean_over @ gauss_markov(t, sigma_deg, tau_s, np.random.default_rng(seed),
                                        dims=records)
     std, span = offsets.std(axis=0), np.ptp(offsets, axis=0)
-    return [np.median(std), *np.percentile(std, [10, 90])], [np.median(span),
-                                                             *np.percentile(span, [10, 90])]
+    lags = [efold_lag(offsets[:, k]) for k in range(records)]
+    lag = float(np.nanmedian([np.nan if x is None else x * step_s for x in lags]))
+    return ([np.median(std), *np.percentile(std, [10, 90])],
+            [np.median(span), *np.percentile(span, [10, 90])], lag)
+
+
+def efold_lag(x):
+    """First lag (in steps) at which the sample autocorrelation of x falls below 1/e (None: never)."""
+    x = np.asarray(x, float) - np.mean(x)
+    for k in range(1, len(x)):
+        if np.dot(x[k:], x[:-k]) / np.dot(x, x) < math.exp(-1.0):
+            return k
+    return None
 
 
 def main() -> int:
@@ -116,18 +127,17 @@ def main() -> int:
           f"{th.mean():.1f} deg, std {th.std():.1f} deg, range {th.min():.1f} .. {th.max():.1f} deg "
           f"({th.max() - th.min():.1f} deg)")
     for sigma, tau in args.gm or []:
-        std, span = gm_window_stats(sigma, tau, ft[-1] - ft[0], args.window, args.step)
+        std, span, lag = gm_window_stats(sigma, tau, ft[-1] - ft[0], args.window, args.step)
         print(f"Gauss-Markov {sigma:g} deg, {tau:g} s through the same windows (1000 records): "
               f"std {std[0]:.1f} deg (10-90 %: {std[1]:.1f}-{std[2]:.1f}), range {span[0]:.0f} "
-              f"deg ({span[1]:.0f}-{span[2]:.0f})")
+              f"deg ({span[1]:.0f}-{span[2]:.0f}), autocorrelation below 1/e after {lag:.0f} s "
+              "(median)")
     # Correlation time: autocorrelation of the offset series (steps of args.step s) falls to 1/e.
-    x = th - th.mean()
-    acf = [1.0] + [float(np.dot(x[k:], x[:-k]) / np.dot(x, x)) for k in range(1, len(x))]
-    below = [k for k, a in enumerate(acf) if a < math.exp(-1.0)]
-    if below:
-        print(f"autocorrelation of the windows' offsets below 1/e after "
-              f"{below[0] * args.step:.0f} s (overlapping windows over one short record: this "
-              f"does not pin the wander's correlation time down)")
+    below = efold_lag(th)
+    if below is not None:
+        print(f"autocorrelation of the windows' offsets below 1/e after {below * args.step:.0f} s "
+              "(overlapping windows over one short record: this does not pin the wander's "
+              "correlation time down; compare --gm)")
     return 0
 
 
