@@ -199,7 +199,13 @@ def test_new_error_models_leave_the_other_streams_alone():
 
 # ----------------------------------------------------------------------------- scenarios
 
-def test_compass_offset_scenario():
+def test_compass_offset_scenario(tmp_path):
+    from gridnav import cli
+    out = tmp_path / "co"
+    assert cli.main(["simulate", "compass_offset", "-o", str(out), "-q", "--duration", "60",
+                     "--fix-period", "20"]) == 0
+    status = [line.split(",")[6] for line in (out / "fixes.csv").read_text().splitlines()[1:]]
+    assert status.count("used") == 4 and status.count("withheld") > 50  # t = 0, 20, 40, 60 s
     log = simulate(load_scenario("compass_offset"), seed=1)
     r = log.report
     assert r["duration_s"] == pytest.approx(420.0)
