@@ -1,4 +1,4 @@
-"""Command line: gridnav demo | simulate | replay | ratemap | info | scenarios."""
+"""Command line: gridnav demo | simulate | replay | sweep | tune | ratemap | info | scenarios."""
 from __future__ import annotations
 
 import argparse
@@ -224,6 +224,43 @@ def _load(args, path: Path, config, frames, mapping, fix_options=None):
     return load_log(path, **options)
 
 
+#: replay's reader options (argparse destinations): how a log is read.  fix_period is applied when
+#: the estimators run (gridnav.experiment.evaluate), not by the reader.
+READER_KEYS = ("dvl_topic", "imu_topic", "truth_topic", "world", "body", "dvl_mounting", "imu_mounting",
+               "receive_time", "csv_mapping", "run", "fix_topic", "fix_std", "datum", "depth_topic",
+               "water_density", "atmospheric_pressure", "fix_period")
+
+
+def reader_namespace(options: Optional[dict] = None, quiet: bool = True) -> argparse.Namespace:
+    """The namespace replay would parse for these reader options (READER_KEYS; the rest at replay's
+    defaults), to read a log exactly as ``gridnav replay`` does.  An unknown key is a ValueError."""
+    options = dict(options or {})
+    unknown = sorted(set(options) - set(READER_KEYS))
+    if unknown:
+        raise ValueError(f"unknown reader option(s) {', '.join(unknown)}; accepted: {', '.join(READER_KEYS)}")
+    args = build_parser().parse_args(["replay", "LOG", "-o", "OUT"])
+    for key, value in options.items():
+        if key == "fix_topic" and isinstance(value, str):
+            value = [value]
+        setattr(args, key, value)
+    args.quiet = quiet
+    return args
+
+
+def read_log(args, path: Path, config, frames, mapping, fix_options, cache=None):
+    """Read one log as replay does (``_load``); through ``cache`` (a gridnav.logcache.LogCache)
+    when given.  Returns (log, cache outcome: "hit", "miss", "rebuilt" or "" without a cache)."""
+    def build():
+        return _load(args, path, config, frames, mapping, fix_options)
+    if cache is None:
+        return build(), ""
+    from .io.loader import is_bag
+    options = {k: getattr(args, k, None) for k in READER_KEYS if k != "fix_period"}
+    if is_bag(path):  # the bag reader fills DVL covariances from it
+        options["default_dvl_std"] = config.default_dvl_std
+    return cache.log(path, options, build)
+
+
 #: Exit statuses of ``gridnav replay`` (see README, "Robustness").
 EXIT_OK, EXIT_SOME_FAILED, EXIT_ERROR, EXIT_WARNINGS = 0, 1, 2, 3
 
@@ -281,6 +318,13 @@ def cmd_replay(args) -> int:
     fix_options = _fix_options(args)
     mapping = _csv_mapping(args)
     frames = _frames(args)
+    cache = None
+    if args.cache is not None:
+        from .logcache import LogCache
+        try:
+            cache = LogCache(args.cache)
+        except ValueError as err:
+            raise ValueError(f"--cache: {err}") from None
     paths, input_notes = batch.expand_inputs(args.logs, mapping.dvl_suffix, mapping.heading_suffix, args.run)
     bases = [batch.base_name(p, mapping.dvl_suffix, mapping.heading_suffix, args.run) for p in paths]
     records = [batch.RunRecord(p, n) for p, n in zip(paths, batch.unique_run_names(paths, bases))]
@@ -300,7 +344,7 @@ def cmd_replay(args) -> int:
                     record.status, record.reason = "skipped", "not attempted (--fail-fast)"
                     continue
                 try:
-                    log = _load(args, record.path, config, frames, mapping, fix_options)
+                    log, _ = read_log(args, record.path, config, frames, mapping, fix_options, cache)
                     log.name = record.name
                     record.warnings = [str(w) for w in log.report.get("warnings", [])]
                     for w in record.warnings:
@@ -366,6 +410,164 @@ def cmd_replay(args) -> int:
             print("gridnav replay: --strict: exit status 3 because of the warnings above", file=sys.stderr)
             return EXIT_WARNINGS
     return EXIT_OK
+
+
+def _grid_option(items) -> dict:
+    """--grid KEY=V1,V2,... (repeatable) -> {KEY: [values]}."""
+    grid = {}
+    for item in items or []:
+        if "=" not in item:
+            raise ValueError(f"--grid expects KEY=V1,V2,..., got {item!r}")
+        key, text = item.split("=", 1)
+        key = key.strip()
+        if key in grid:
+            raise ValueError(f"--grid {key} given twice")
+        value = _parse_value(text.strip())
+        grid[key] = value if isinstance(value, list) else [value]
+    return grid
+
+
+def _fixed_params(args) -> dict:
+    """The estimator options of the command line (--param, --no-ekf ...) that differ from the defaults."""
+    from .pipeline import EstimatorConfig
+    defaults = EstimatorConfig().to_dict()
+    return {k: v for k, v in _estimator_config(args).to_dict().items() if v != defaults[k]}
+
+
+def _reader_from_args(args) -> dict:
+    return {k: getattr(args, k) for k in READER_KEYS if getattr(args, k, None) not in (None, False)}
+
+
+def _sweep_file(path, reader: dict, fixed: dict):
+    """A TOML sweep file -> (log specs, fixed parameters per log, grid, fixed parameters):
+
+        [grid]                     # parameter -> values
+        alpha = [0.5, 1, 2]
+        [params]                   # fixed parameters of every task
+        fusion = false
+        [[logs]]                   # a group of logs (paths relative to this file) ...
+        paths = ["dives/", "extra/night1.bag"]
+        reader = {fix_topic = ["/usbl/pose"], fix_period = 10}   # ... with replay's reader options
+        params = {fix_rejection_threshold = 5}                   # ... and its own fixed parameters
+        [[scenarios]]              # simulated runs
+        name = "lawnmower"
+        seeds = "1-5"
+        set = {duration_s = 120}
+    """
+    from .sweep import LogSpec, as_log_specs, parse_seeds
+    from .tomlfile import read_toml
+    path = Path(path)
+    doc = read_toml(path)
+    unknown = sorted(set(doc) - {"grid", "params", "logs", "scenarios"})
+    if unknown:
+        raise ValueError(f"{path}: unknown table(s) {', '.join(unknown)}; accepted: grid, params, logs, scenarios")
+    grid = {k: (v if isinstance(v, list) else [v]) for k, v in dict(doc.get("grid", {})).items()}
+    fixed = {**fixed, **dict(doc.get("params", {}))}
+    specs, per_log = [], []
+    for i, group in enumerate(doc.get("logs", [])):
+        extra = sorted(set(group) - {"paths", "reader", "params"})
+        if extra or "paths" not in group:
+            raise ValueError(f"{path}: [[logs]] #{i + 1} takes paths (required), reader and params; got "
+                             f"{', '.join(sorted(group))}")
+        paths = [str(p if Path(p).is_absolute() else path.parent / p) for p in group["paths"]]
+        group_reader = {**reader, **dict(group.get("reader", {}))}
+        if group_reader.get("csv_mapping") and not Path(group_reader["csv_mapping"]).is_absolute() \
+                and (path.parent / group_reader["csv_mapping"]).is_file():
+            group_reader["csv_mapping"] = str(path.parent / group_reader["csv_mapping"])
+        got = as_log_specs([{"path": p, "reader": group_reader} for p in paths])
+        specs += got
+        per_log += [dict(group.get("params", {}))] * len(got)
+    for i, group in enumerate(doc.get("scenarios", [])):
+        extra = sorted(set(group) - {"name", "seeds", "set", "reader", "params"})
+        if extra or "name" not in group:
+            raise ValueError(f"{path}: [[scenarios]] #{i + 1} takes name (required), seeds, set, reader and params;"
+                             f" got {', '.join(sorted(group))}")
+        name = str(group["name"])
+        if name.endswith(".toml") and not Path(name).is_absolute():
+            name = str(path.parent / name)
+        for seed in parse_seeds(group.get("seeds", 1)):
+            specs.append(LogSpec(name=f"{Path(name).stem}_seed{seed}", scenario=name, seed=seed,
+                                 overrides=dict(group.get("set", {})), reader=dict(group.get("reader", {}))))
+            per_log.append(dict(group.get("params", {})))
+    return specs, per_log, grid, fixed
+
+
+def _sweep_inputs(args):
+    """(log specs, fixed parameters per log, grid, fixed parameters) of the sweep/tune command line."""
+    from .sweep import LogSpec, as_log_specs, parse_seeds
+    reader = _reader_from_args(args)
+    fixed = _fixed_params(args)
+    grid = _grid_option(getattr(args, "grid", None))
+    specs, per_log = [], []
+    if getattr(args, "config", None):
+        specs, per_log, file_grid, fixed = _sweep_file(args.config, reader, fixed)
+        for key in grid:
+            if key in file_grid:
+                raise ValueError(f"--grid {key} is also in the [grid] of {args.config}; give it once")
+        grid = {**file_grid, **grid}
+    if args.logs:
+        got = as_log_specs([{"path": p, "reader": reader} for p in args.logs])
+        specs += got
+        per_log += [{}] * len(got)
+    overrides = _parse_sets(args.set, "--set")
+    if args.duration is not None:
+        overrides["duration_s"] = args.duration
+    if (overrides or args.seeds) and not args.scenario:
+        raise ValueError("--seeds, --set and --duration apply to --scenario")
+    sim_reader = {"fix_period": args.fix_period} if args.fix_period is not None else {}
+    for name in args.scenario or []:
+        for seed in parse_seeds(args.seeds or "1"):
+            specs.append(LogSpec(name=f"{Path(name).stem}_seed{seed}", scenario=name, seed=seed,
+                                 overrides=dict(overrides), reader=dict(sim_reader)))
+            per_log.append({})
+    if not specs:
+        raise ValueError("no logs: name logs, --scenario NAME or a --config sweep file with [[logs]] or [[scenarios]]")
+    names = [s.name for s in specs]
+    from . import batch
+    for spec, name in zip(specs, batch.unique_run_names([Path(s.path or s.name) for s in specs], names)):
+        spec.name = name
+    return specs, per_log, grid, fixed
+
+
+def cmd_sweep(args) -> int:
+    from . import sweep
+    from .outputs import display_path
+    specs, per_log, grid, fixed = _sweep_inputs(args)
+    if args.heatmap:
+        pair = [p.strip() for p in args.heatmap.split(",")]
+        if len(pair) != 2 or any(p not in grid for p in pair):
+            raise ValueError(f"--heatmap expects two grid parameters A,B (grid: {', '.join(grid) or 'none'}), "
+                             f"got {args.heatmap!r}")
+    else:
+        pair = None
+    if args.estimator not in sweep.ESTIMATORS:
+        raise ValueError(f"--estimator must be one of {', '.join(sweep.ESTIMATORS)}, got {args.estimator!r}")
+    cache = False if args.no_cache else (args.cache or True)
+    client = None
+    if args.scheduler:
+        client, _ = sweep.start_client(scheduler=args.scheduler)
+    stats = {}
+    try:
+        frame = sweep.run(specs, grid, client, output=args.output, params=fixed, cache=cache, workers=args.workers,
+                          fail_fast=args.fail_fast, progress=not args.quiet, estimator=args.estimator,
+                          heatmap=pair, fixed_by_log=per_log, stats=stats)
+    finally:
+        if client is not None:
+            client.close()
+    out = display_path(args.output)
+    print(f"sweep: {stats['tasks']} tasks: {stats['skipped']} finished before, {stats['run']} run, "
+          f"{stats['failed']} failed; log cache: {stats['cache']['hits']} hits, {stats['cache']['misses']} read, "
+          f"{stats['cache']['rebuilt']} rebuilt")
+    print(f"wrote {out}/results.parquet, results.csv, report.md (rows under {out}/rows/)")
+    if "stopped" in stats:
+        print(f"gridnav sweep: stopped by {stats['stopped']}", file=sys.stderr)
+    if len(frame) and (frame["status"] != "ok").any():
+        bad = frame[frame["status"] != "ok"]
+        print(f"gridnav sweep: {len(bad)} task(s) failed (see report.md):", file=sys.stderr)
+        for _, r in bad.head(10).iterrows():
+            print(f"  {r['log']}: {r['error']}", file=sys.stderr)
+        return EXIT_SOME_FAILED
+    return EXIT_SOME_FAILED if "stopped" in stats else EXIT_OK
 
 
 def _ratemap_source_is_log(args) -> bool:
@@ -534,6 +736,45 @@ TUM_HELP = ("also write each estimator's trajectory (grid.tum, ekf.tum, dead_rec
             "reference (reference.tum) in TUM format, for evo_ape / evo_rpe")
 
 
+def reader_options(p) -> None:
+    """replay's reader options (shared by sweep and tune) and --fail-fast."""
+    p.add_argument("--dvl-topic", default=None)
+    p.add_argument("--imu-topic", default=None)
+    p.add_argument("--truth-topic", default=None, help='reference topic ("" for none)')
+    p.add_argument("--world", choices=["enu", "ned"], default=None,
+                   help="world frame of IMU orientations (bags: default enu; CSV: overrides the mapping)")
+    p.add_argument("--body", choices=["flu", "frd"], default=None,
+                   help="axis convention of the sensors (bags: default flu; CSV: overrides the mapping)")
+    p.add_argument("--dvl-mounting", default=None, help='e.g. "0,0,180deg" or "quat:0,0,1,0"')
+    p.add_argument("--imu-mounting", default=None)
+    p.add_argument("--receive-time", action="store_true", help="use bag receive time instead of header stamps")
+    p.add_argument("--csv-mapping", default=None, help="CSV column mapping preset or TOML file")
+    p.add_argument("--run", default=None, help="run name in a folder of CSV runs (<run>_dvl.csv ...)")
+    p.add_argument("--fail-fast", action="store_true",
+                   help="stop at the first log that fails (default: go on with the others and list the failures)")
+    g = p.add_argument_group("absolute fixes and depth (bags; CSV logs: the mapping's [fixes] and [depth])")
+    g.add_argument("--fix-topic", action="append", default=None, metavar="TOPIC",
+                   help="position-fix topic (repeatable): sensor_msgs/NavSatFix, geometry_msgs/"
+                        "PoseWithCovarianceStamped, PoseStamped, PointStamped or nav_msgs/Odometry, in the "
+                        "--world frame; each fix's source is its topic")
+    g.add_argument("--fix-std", type=float, default=None, metavar="M",
+                   help="std (m, per axis) of fixes without a usable covariance (PoseStamped, PointStamped, "
+                        "NavSatFix of unknown covariance); default 2")
+    g.add_argument("--datum", default=None, metavar="LAT,LON[,ALT]",
+                   help="origin (deg, deg, m) of the local ENU frame for NavSatFix fixes; default the first "
+                        "fix (give the world frame's origin when NavSatFix and pose fixes are mixed)")
+    g.add_argument("--depth-topic", default=None, metavar="TOPIC",
+                   help="depth topic: sensor_msgs/FluidPressure (absolute Pa), std_msgs/Float64 (m, positive "
+                        "down) or the z of a pose (depth = -z up)")
+    g.add_argument("--water-density", type=float, default=None, metavar="KG_M3",
+                   help="water density for FluidPressure depth, kg/m^3 (default 1025, sea water; fresh 997)")
+    g.add_argument("--atmospheric-pressure", type=float, default=None, metavar="PA",
+                   help="surface pressure for FluidPressure depth, Pa (default 101325; 0 for gauge pressure)")
+    g.add_argument("--fix-period", type=float, default=None, metavar="S",
+                   help="feed at most one fix per S seconds (the first in each window, over all sources) and "
+                        "withhold the rest: without a truth the withheld fixes are the metrics' reference")
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="gridnav", description=__doc__)
     sub = parser.add_subparsers(dest="command", required=True)
@@ -579,47 +820,46 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("logs", nargs="+", help="bag files, ROS 2 bags (folders, .db3 or .mcap files), folders of "
                                           "bags, CSV logs or run folders")
     p.add_argument("-o", "--output", required=True)
-    p.add_argument("--dvl-topic", default=None)
-    p.add_argument("--imu-topic", default=None)
-    p.add_argument("--truth-topic", default=None, help='reference topic ("" for none)')
-    p.add_argument("--world", choices=["enu", "ned"], default=None,
-                   help="world frame of IMU orientations (bags: default enu; CSV: overrides the mapping)")
-    p.add_argument("--body", choices=["flu", "frd"], default=None,
-                   help="axis convention of the sensors (bags: default flu; CSV: overrides the mapping)")
-    p.add_argument("--dvl-mounting", default=None, help='e.g. "0,0,180deg" or "quat:0,0,1,0"')
-    p.add_argument("--imu-mounting", default=None)
-    p.add_argument("--receive-time", action="store_true", help="use bag receive time instead of header stamps")
-    p.add_argument("--csv-mapping", default=None, help="CSV column mapping preset or TOML file")
-    p.add_argument("--run", default=None, help="run name in a folder of CSV runs (<run>_dvl.csv ...)")
+    reader_options(p)
     p.add_argument("--strict", action="store_true",
                    help="exit with status 3 when a log was read with warnings (a clock jump worked around, "
                         "a unit that looks wrong ...), even though results were written")
-    p.add_argument("--fail-fast", action="store_true",
-                   help="stop at the first log that fails (default: replay the others and list the failures)")
-    g = p.add_argument_group("absolute fixes and depth (bags; CSV logs: the mapping's [fixes] and [depth])")
-    g.add_argument("--fix-topic", action="append", default=None, metavar="TOPIC",
-                   help="position-fix topic (repeatable): sensor_msgs/NavSatFix, geometry_msgs/"
-                        "PoseWithCovarianceStamped, PoseStamped, PointStamped or nav_msgs/Odometry, in the "
-                        "--world frame; each fix's source is its topic")
-    g.add_argument("--fix-std", type=float, default=None, metavar="M",
-                   help="std (m, per axis) of fixes without a usable covariance (PoseStamped, PointStamped, "
-                        "NavSatFix of unknown covariance); default 2")
-    g.add_argument("--datum", default=None, metavar="LAT,LON[,ALT]",
-                   help="origin (deg, deg, m) of the local ENU frame for NavSatFix fixes; default the first "
-                        "fix (give the world frame's origin when NavSatFix and pose fixes are mixed)")
-    g.add_argument("--depth-topic", default=None, metavar="TOPIC",
-                   help="depth topic: sensor_msgs/FluidPressure (absolute Pa), std_msgs/Float64 (m, positive "
-                        "down) or the z of a pose (depth = -z up)")
-    g.add_argument("--water-density", type=float, default=None, metavar="KG_M3",
-                   help="water density for FluidPressure depth, kg/m^3 (default 1025, sea water; fresh 997)")
-    g.add_argument("--atmospheric-pressure", type=float, default=None, metavar="PA",
-                   help="surface pressure for FluidPressure depth, Pa (default 101325; 0 for gauge pressure)")
-    g.add_argument("--fix-period", type=float, default=None, metavar="S",
-                   help="feed at most one fix per S seconds (the first in each window, over all sources) and "
-                        "withhold the rest: without a truth the withheld fixes are the metrics' reference")
+    p.add_argument("--cache", default=None, metavar="DIR",
+                   help="columnar log cache (gridnav.logcache): read each log once into Parquet tables under DIR "
+                        "and reuse them while the log, the reader options and the reader are unchanged")
     p.add_argument("--tum", action="store_true", help=TUM_HELP)
     estimator_options(p)
     p.set_defaults(func=cmd_replay)
+
+    def sweep_options(p):
+        p.add_argument("logs", nargs="*", help="logs, as for replay (bags, ROS 2 bags, folders, CSV logs, run files)")
+        p.add_argument("-o", "--output", required=True,
+                       help="sweep folder: rows/, results.parquet, results.csv, report.md (re-run to resume)")
+        p.add_argument("--config", default=None, metavar="SWEEP.toml",
+                       help="sweep file: [grid], [params], [[logs]] groups with reader options, [[scenarios]]")
+        p.add_argument("--scenario", action="append", default=None, metavar="NAME",
+                       help="simulated runs of this scenario (built-in name or TOML file; repeatable)")
+        p.add_argument("--seeds", default=None, help="seeds of the simulated runs, e.g. 1-20 or 1,3,5 (default 1)")
+        p.add_argument("--set", action="append", metavar="KEY=VALUE", help="scenario override, e.g. duration_s=60")
+        p.add_argument("--duration", type=_duration, default=None, help="scenario duration, s")
+        p.add_argument("--workers", type=int, default=None,
+                       help="worker processes of the local Dask cluster (default: one per core)")
+        p.add_argument("--scheduler", default=None, metavar="tcp://HOST:PORT",
+                       help="use this running Dask scheduler (dask scheduler / dask worker) instead of a local cluster")
+        p.add_argument("--cache", default=None, metavar="DIR",
+                       help="columnar log cache folder (default OUTPUT/cache; workers must see it)")
+        p.add_argument("--no-cache", action="store_true", help="read every log for every task")
+        p.add_argument("--estimator", default="grid", help="estimator whose RMSE ranks the parameters: grid, ekf, "
+                                                            "dead_reckoning or fusion (default grid)")
+        reader_options(p)
+        estimator_options(p)
+
+    p = sub.add_parser("sweep", help="run the estimators over many logs times a parameter grid, on Dask")
+    sweep_options(p)
+    p.add_argument("--grid", action="append", default=None, metavar="KEY=V1,V2,..",
+                   help="parameter values to sweep (repeatable; the grid is their product)")
+    p.add_argument("--heatmap", default=None, metavar="A,B", help="the two grid parameters of heatmap.png")
+    p.set_defaults(func=cmd_sweep)
 
     p = sub.add_parser("ratemap", help="rate maps, autocorrelograms and gridness of grid cells along a run",
                        description="Rate maps (occupancy-normalized, Gaussian-smoothed), spatial autocorrelograms and "
