@@ -295,3 +295,34 @@ def test_sweep_options_are_checked(tmp_path):
     (tmp_path / "y" / "mine.txt").write_text("keep")
     assert main(["sweep", "--scenario", "circle", "-o", str(tmp_path / "y")]) == 2
     assert (tmp_path / "y" / "mine.txt").read_text() == "keep"
+
+
+def test_tune_beats_the_defaults_on_held_out_simulated_logs(client, tmp_path):
+    """The DVL's 0.5 deg mounting yaw error is the same in every simulated run: a heading offset
+    tuned on some logs lowers the error on the logs held out, in every fold."""
+    import yaml
+    from gridnav import tune
+    from gridnav.cli import _estimator_config, build_parser
+    from gridnav.tomlfile import read_toml
+    logs = [{"scenario": "lawnmower", "seed": s, "overrides": {"duration_s": 90.0}} for s in (1, 2, 3, 4)]
+    out = tmp_path / "tune"
+    doc = tune.run(logs, tune.parse_space(["heading_offset=-0.03:0.03"]), client, trials=5, folds=2,
+                   params={"ekf": False}, output=out, seed=0)
+    assert len(doc["folds"]) == 2
+    for fold in doc["folds"]:
+        assert set(fold["held_out"]).isdisjoint(fold["train"])
+        assert fold["held_out_rmse_m"] < fold["defaults_held_out_rmse_m"], fold
+        assert fold["train_rmse_m"] <= fold["defaults_train_rmse_m"]
+    assert doc["best_rmse_m"] < doc["defaults_rmse_m"]
+    best = doc["best"]["heading_offset"]
+    assert 0.0 < best <= 0.03  # the mounting error is +0.5 deg
+    node = yaml.safe_load((out / "best.yaml").read_text())
+    assert node["estimator"] == {"ekf": False, "heading_offset": best}
+    assert read_toml(out / "best.toml")["estimator"]["heading_offset"] == best
+    args = build_parser().parse_args(["replay", "x.bag", "-o", "o", "--params-file", str(out / "best.toml")])
+    assert _estimator_config(args).heading_offset == best and not _estimator_config(args).ekf
+    assert "held-out: tuned" in (out / "report.md").read_text()
+    with pytest.raises(ValueError, match="--range"):
+        tune.parse_space(["alpha=2:1"])
+    with pytest.raises(ValueError, match="--folds"):
+        tune.run(logs[:2], {"heading_offset": (-0.01, 0.01)}, client, folds=3, output=tmp_path / "t2")

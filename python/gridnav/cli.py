@@ -49,7 +49,14 @@ def _parse_sets(items: Optional[List[str]], what: str) -> dict:
 
 def _estimator_config(args):
     from .pipeline import EstimatorConfig
-    values = _parse_sets(getattr(args, "param", None), "--param")
+    values = {}
+    if getattr(args, "params_file", None):
+        from .tomlfile import read_toml
+        table = read_toml(args.params_file).get("estimator")
+        if not isinstance(table, dict):
+            raise ValueError(f"--params-file {args.params_file}: no [estimator] table")
+        values.update(table)
+    values.update(_parse_sets(getattr(args, "param", None), "--param"))
     if getattr(args, "no_ekf", False):
         values["ekf"] = False
     offset = getattr(args, "heading_offset", None)
@@ -570,6 +577,37 @@ def cmd_sweep(args) -> int:
     return EXIT_SOME_FAILED if "stopped" in stats else EXIT_OK
 
 
+def cmd_tune(args) -> int:
+    from . import sweep, tune
+    from .outputs import display_path
+    specs, per_log, grid, fixed = _sweep_inputs(args)
+    if grid:
+        raise ValueError("tune searches --range NAME=LO:HI; a [grid] belongs to gridnav sweep")
+    if args.estimator not in sweep.ESTIMATORS:
+        raise ValueError(f"--estimator must be one of {', '.join(sweep.ESTIMATORS)}, got {args.estimator!r}")
+    space = tune.parse_space(args.range)
+    cache = False if args.no_cache else (args.cache or True)
+    client = None
+    if args.scheduler:
+        client, _ = sweep.start_client(scheduler=args.scheduler)
+    try:
+        doc = tune.run(specs, space, client, trials=args.trials, folds=args.folds, params=fixed,
+                       estimator=args.estimator, output=args.output, cache=cache, workers=args.workers,
+                       seed=args.seed, fixed_by_log=per_log)
+    finally:
+        if client is not None:
+            client.close()
+    for f in doc["folds"]:
+        print(f"fold {f['fold']}: held-out {', '.join(f['held_out'])}: train {f['train_rmse_m']:.4f} m "
+              f"(defaults {f['defaults_train_rmse_m']:.4f}), held-out {f['held_out_rmse_m']:.4f} m "
+              f"(defaults {f['defaults_held_out_rmse_m']:.4f})")
+    print("best: " + ", ".join(f"{k}={v!r}" for k, v in doc["best"].items())
+          + f"; mean RMSE {doc['best_rmse_m']:.4f} m (defaults {doc['defaults_rmse_m']:.4f} m)")
+    out = display_path(args.output)
+    print(f"wrote {out}/best.yaml, best.toml, tune.json, report.md")
+    return EXIT_OK
+
+
 def _ratemap_source_is_log(args) -> bool:
     p = Path(args.source)
     return bool(args.log) or (p.exists() and (p.is_dir() or p.suffix in (".bag", ".csv", ".db3", ".mcap")))
@@ -789,6 +827,9 @@ def build_parser() -> argparse.ArgumentParser:
         p.add_argument("--heading-offset", type=float, default=None, metavar="DEG",
                        help="known heading offset in degrees, added to every AHRS yaw for every estimator "
                             "(EstimatorConfig.heading_offset, in rad; e.g. magnetic declination)")
+        p.add_argument("--params-file", default=None, metavar="FILE.toml",
+                       help="estimator parameters from the [estimator] table of a TOML file (gridnav tune's "
+                            "best.toml); --param and the options above override them")
         p.add_argument("-q", "--quiet", action="store_true", help="no progress bars")
 
     p = sub.add_parser("demo", help="both paper experiments in simulation: plots, metrics, report")
@@ -860,6 +901,17 @@ def build_parser() -> argparse.ArgumentParser:
                    help="parameter values to sweep (repeatable; the grid is their product)")
     p.add_argument("--heatmap", default=None, metavar="A,B", help="the two grid parameters of heatmap.png")
     p.set_defaults(func=cmd_sweep)
+
+    p = sub.add_parser("tune", help="tune estimator parameters over many logs (Optuna on Dask, k-fold "
+                                    "cross-validation); writes a node YAML and a replay TOML")
+    sweep_options(p)
+    p.add_argument("--range", action="append", default=None, metavar="NAME=LO:HI[:log]|NAME=A,B",
+                   help="a parameter to tune and its range or choices (repeatable)")
+    p.add_argument("--trials", type=int, default=20, help="trials per study (default 20; the first: the defaults)")
+    p.add_argument("--folds", type=int, default=3,
+                   help="k of the k-fold cross-validation over the logs (default 3; 1: none)")
+    p.add_argument("--seed", type=int, default=0, help="seed of the fold split and the sampler (default 0)")
+    p.set_defaults(func=cmd_tune)
 
     p = sub.add_parser("ratemap", help="rate maps, autocorrelograms and gridness of grid cells along a run",
                        description="Rate maps (occupancy-normalized, Gaussian-smoothed), spatial autocorrelograms and "

@@ -35,8 +35,8 @@ from functools import lru_cache
 from pathlib import Path
 from typing import Dict, List, Mapping, Optional, Sequence
 
-__all__ = ["LogSpec", "Task", "expand_grid", "make_tasks", "merge_rows", "parse_seeds", "run", "run_task",
-           "start_client", "write_results"]
+__all__ = ["LogSpec", "Task", "evaluate_tasks", "expand_grid", "finished_row", "make_tasks", "merge_rows",
+           "parse_seeds", "run", "run_task", "start_client", "write_results"]
 
 ESTIMATORS = ("grid", "ekf", "dead_reckoning", "fusion")
 #: Marker file of a sweep output folder.
@@ -337,6 +337,23 @@ def merge_rows(tasks: Sequence[Task]):
     return frame
 
 
+def finished_row(task: Task) -> Optional[dict]:
+    """The task's row on disk when it finished well (status ok), else None."""
+    row = _read_row(Path(task.rows) / f"{task.key}.json")
+    return row if row is not None and row.get("key") == task.key and row.get("status") == "ok" else None
+
+
+def evaluate_tasks(client, tasks: Sequence[Task]) -> List[dict]:
+    """The rows of ``tasks`` (in order): those finished before from disk, the rest run on the cluster."""
+    rows = [finished_row(t) for t in tasks]
+    todo = [t for t, r in zip(tasks, rows) if r is None]
+    if todo:
+        futures = client.map(run_task, todo, key=[f"gridnav-task-{t.key}" for t in todo], pure=False)
+        got = iter(client.gather(futures))
+        rows = [r if r is not None else next(got) for r in rows]
+    return rows
+
+
 def _atomic_write(path: Path, writer) -> None:
     from .outputs import atomic_path
     with atomic_path(path) as tmp:
@@ -443,8 +460,7 @@ def run(logs, grid: Mapping[str, Sequence], client=None, *, output=None, params:
         tasks = make_tasks(specs, grid, str(out / "rows"), cache_dir, fixed=params, fixed_by_log=fixed_by_log)
         if len({t.key for t in tasks}) != len(tasks):
             raise ValueError("the sweep names the same (log, parameters) pair twice")
-        done = {t.key for t in tasks if (r := _read_row(Path(t.rows) / f"{t.key}.json")) is not None
-                and r.get("key") == t.key and r.get("status") == "ok"}
+        done = {t.key for t in tasks if finished_row(t) is not None}
         todo = [t for t in tasks if t.key not in done]
         summary = {"tasks": len(tasks), "skipped": len(done), "run": 0, "failed": 0,
                    "cache": {"hits": 0, "misses": 0, "rebuilt": 0}}
