@@ -3,7 +3,8 @@
 # Debian), a virtual environment in .venv that sees Debian's rospy, the test tools (pytest, and
 # pybind11-stubgen and mypy for the type stub, see scripts/gen-stubs.sh; evo, the trajectory
 # evaluation tool that tests/test_tum.py runs on --tum output; ruff and clang-format for
-# scripts/lint.sh), and the package itself.
+# scripts/lint.sh; Dask distributed, pyarrow, pandas and Optuna for gridnav sweep / tune, the
+# "sweep" extra of pyproject.toml), and the package itself.
 # Then `source scripts/env.sh` to use it (the venv, and ros1_node on ROS_PACKAGE_PATH).
 # Idempotent: rerunning only installs what is missing.  Run as root (or with sudo available).
 set -euo pipefail
@@ -53,7 +54,8 @@ fi
 .venv/bin/python -m pip install -q --upgrade pip
 .venv/bin/python -m pip install -q "scikit-build-core>=0.10" "pybind11>=3.0" "numpy>=1.22" "matplotlib>=3.5" \
   "rosbags>=0.9.20,<0.12" "tomli-w>=1.0" "scipy>=1.7" "pytest>=7" "pybind11-stubgen==3.0.0" "mypy>=1.10" \
-  "hypothesis>=6" "evo>=1.38,<2" "ruff==0.8.6"
+  "hypothesis>=6" "evo>=1.38,<2" "ruff==0.8.6" \
+  "dask[distributed]>=2024.1" "pyarrow>=14" "pandas>=2.0" "optuna>=3.5"
 echo "[setup] building and installing gridnav"
 .venv/bin/python -m pip install -q --no-build-isolation .
 .venv/bin/python -c "import gridnav, rospy; print('[setup] gridnav', gridnav.__version__, 'ready in .venv')"

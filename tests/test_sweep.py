@@ -300,7 +300,8 @@ def test_sweep_options_are_checked(tmp_path):
 def test_tune_beats_the_defaults_on_held_out_simulated_logs(client, tmp_path):
     """The DVL's 0.5 deg mounting yaw error is the same in every simulated run: a heading offset
     tuned on some logs lowers the error on the logs held out, in every fold."""
-    import yaml
+    yaml = pytest.importorskip("yaml")
+    pytest.importorskip("optuna")
     from gridnav import tune
     from gridnav.cli import _estimator_config, build_parser
     from gridnav.tomlfile import read_toml
@@ -326,3 +327,30 @@ def test_tune_beats_the_defaults_on_held_out_simulated_logs(client, tmp_path):
         tune.parse_space(["alpha=2:1"])
     with pytest.raises(ValueError, match="--folds"):
         tune.run(logs[:2], {"heading_offset": (-0.01, 0.01)}, client, folds=3, output=tmp_path / "t2")
+
+
+def test_sweep_file_groups_carry_their_reader_options_and_parameters(tmp_path):
+    from gridnav.cli import _sweep_inputs, build_parser
+    (tmp_path / "logs").mkdir()
+    (tmp_path / "logs" / "a.bag").write_bytes(b"")
+    (tmp_path / "sw.toml").write_text(
+        '[grid]\nalpha = [0.5, 1]\n[params]\nfusion = false\n'
+        '[[logs]]\npaths = ["logs/a.bag"]\nreader = {fix_period = 10, fix_topic = ["/usbl/pose"]}\n'
+        'params = {fix_rejection_threshold = 5}\n'
+        '[[scenarios]]\nname = "circle"\nseeds = "1-2"\nset = {duration_s = 20}\n')
+    args = build_parser().parse_args(["sweep", "--config", str(tmp_path / "sw.toml"), "-o", "o", "--param",
+                                      "sigma=0.2", "--grid", "tau=0.9,0.95"])
+    specs, per_log, grid, fixed = _sweep_inputs(args)
+    assert [s.name for s in specs] == ["a", "circle_seed1", "circle_seed2"]
+    assert Path(specs[0].path) == tmp_path / "logs" / "a.bag"
+    assert specs[0].reader == {"fix_period": 10, "fix_topic": ["/usbl/pose"]}
+    assert per_log == [{"fix_rejection_threshold": 5}, {}, {}]
+    assert [s.seed for s in specs[1:]] == [1, 2] and specs[1].overrides == {"duration_s": 20}
+    assert grid == {"alpha": [0.5, 1], "tau": [0.9, 0.95]} and fixed == {"sigma": 0.2, "fusion": False}
+    tasks = sweep.make_tasks(specs, grid, str(tmp_path / "rows"), None, fixed=fixed, fixed_by_log=per_log)
+    assert len(tasks) == 12 and len({t.key for t in tasks}) == 12
+    assert tasks[0].fixed == {"sigma": 0.2, "fusion": False, "fix_rejection_threshold": 5}
+    (tmp_path / "bad.toml").write_text('[[logs]]\npaths = ["x"]\nfix_topc = 1\n')
+    bad = build_parser().parse_args(["sweep", "--config", str(tmp_path / "bad.toml"), "-o", "o"])
+    with pytest.raises(ValueError, match="fix_topc"):
+        _sweep_inputs(bad)
