@@ -398,6 +398,9 @@ def cmd_replay(args) -> int:
     _print_table(doc)
     for note in notes[: 2 * len(records)]:
         print(note)
+    if cache is not None:
+        c = cache.stats
+        print(f"log cache {display_path(cache.folder)}: {c.hits} hits, {c.misses} read and cached, {c.rebuilt} rebuilt")
     where = f"{display_path(out)}/" if single else f"{display_path(out)}/<run>/"
     print(f"\nwrote {display_path(out)}/metrics.json, runs.json, report.md; trajectory.csv, summary.json"
           f"{', *.tum' if args.tum else ''} and figures under {where}")
@@ -558,6 +561,10 @@ def cmd_sweep(args) -> int:
         frame = sweep.run(specs, grid, client, output=args.output, params=fixed, cache=cache, workers=args.workers,
                           fail_fast=args.fail_fast, progress=not args.quiet, estimator=args.estimator,
                           heatmap=pair, fixed_by_log=per_log, stats=stats)
+    except KeyboardInterrupt:
+        print(f"gridnav sweep: interrupted; every finished task's row is kept under "
+              f"{display_path(args.output)}/rows/: run the same command again to resume", file=sys.stderr)
+        return 130
     finally:
         if client is not None:
             client.close()
