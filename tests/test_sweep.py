@@ -120,6 +120,11 @@ def test_sweep_rows_equal_serial_replay_and_a_bad_log_is_an_error_row(client, ba
     assert "## Failed tasks" in report and "broken" in report
     assert (out / "per_log.png").stat().st_size > 1000
     assert ok["n_dvl_received"].min() > 100 and (ok["wall_s"] > 0).all()
+    # --fail-fast: the failed log stops the sweep; what finished is kept
+    stopped = {}
+    frame = sweep.run([bad] + good, {"alpha": [3.0]}, client, output=tmp_path / "ff", fail_fast=True,
+                      stats=stopped, report=False)
+    assert "broken" in stopped["stopped"] and (frame["status"] == "failed").sum() == 1
 
 
 def test_second_sweep_reads_no_log_and_a_corrupt_cache_entry_is_rebuilt(client, bags, tmp_path):

@@ -349,9 +349,24 @@ def evaluate_tasks(client, tasks: Sequence[Task]) -> List[dict]:
     todo = [t for t, r in zip(tasks, rows) if r is None]
     if todo:
         futures = client.map(run_task, todo, key=[f"gridnav-task-{t.key}" for t in todo], pure=False)
-        got = iter(client.gather(futures))
+        got = iter([_result(f, t) for f, t in zip(futures, todo)])
         rows = [r if r is not None else next(got) for r in rows]
     return rows
+
+
+def _result(future, task: Task) -> dict:
+    """The row of a finished future; a task the cluster gave up on (its workers kept dying, a
+    cancelled or lost task) becomes an error row, written by the client."""
+    try:
+        return future.result()
+    except Exception as err:
+        from .cli import _failure_reason
+        row = {"key": task.key, "log": task.log.name, "source": task.log.label, "seed": task.log.seed,
+               "scenario": task.log.scenario, "status": "failed", "cache": "",
+               "error": f"the cluster could not run the task: {_failure_reason(err)}"}
+        row.update({f"param_{k}": _param_value(v) for k, v in {**task.fixed, **task.params}.items()})
+        _write_row(task.rows, task.key, row)
+        return row
 
 
 def _atomic_write(path: Path, writer) -> None:
@@ -478,9 +493,11 @@ def run(logs, grid: Mapping[str, Sequence], client=None, *, output=None, params:
                         pass
                 futures = client.map(run_task, todo, key=[f"gridnav-task-{t.key}" for t in todo], pure=False)
                 by_key = {t.key: t for t in todo}
+                by_future = {f.key: t for f, t in zip(futures, todo)}
                 seen = set()
                 try:
-                    for future, row in as_completed(futures, with_results=True):
+                    for future in as_completed(futures):
+                        row = _result(future, by_future[future.key])
                         if row["key"] in seen:
                             continue
                         seen.add(row["key"])
