@@ -235,8 +235,11 @@ def read_entry(folder: Path) -> SensorLog:
             raise ValueError(f"{name}: checksum mismatch")
     if "dvl.parquet" not in files or "imu.parquet" not in files:
         raise ValueError("entry lacks the DVL or heading table")
-    streams = {kind: _from_table(kind, pq.read_table(folder / f"{kind}.parquet"))
-               for kind in _SPECS if f"{kind}.parquet" in files}
+    streams = {}
+    for kind in _SPECS:
+        if f"{kind}.parquet" in files:
+            with pq.ParquetFile(folder / f"{kind}.parquet") as table:  # faster than read_table's dataset path
+                streams[kind] = _from_table(kind, table.read(use_threads=False))
     meta = json.loads((folder / "report.json").read_text())
     return SensorLog(dvl=streams["dvl"], imu=streams["imu"], truth=streams.get("truth"),
                      fixes=streams.get("fixes"), depth=streams.get("depth"), name=meta["name"],
