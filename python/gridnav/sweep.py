@@ -245,7 +245,7 @@ def run_task(task: Task) -> dict:
     from .experiment import evaluate
     from .outputs import display_path
     from .pipeline import EstimatorConfig
-    start = time.perf_counter()
+    start, cpu = time.perf_counter(), time.process_time()
     row = {"key": task.key, "log": task.log.name, "source": display_path(task.log.label),
            "seed": task.log.seed, "scenario": task.log.scenario}
     row.update({f"param_{k}": _param_value(v) for k, v in {**task.fixed, **task.params}.items()})
@@ -262,6 +262,7 @@ def run_task(task: Task) -> dict:
         row.update(status="failed", error=_failure_reason(err), cache="",
                    traceback=traceback.format_exc(limit=6))
     row["wall_s"] = time.perf_counter() - start
+    row["cpu_s"] = time.process_time() - cpu
     row["worker_pid"] = os.getpid()
     _write_row(task.rows, task.key, row)
     return row
