@@ -359,3 +359,22 @@ def test_sweep_file_groups_carry_their_reader_options_and_parameters(tmp_path):
     bad = build_parser().parse_args(["sweep", "--config", str(tmp_path / "bad.toml"), "-o", "o"])
     with pytest.raises(ValueError, match="fix_topc"):
         _sweep_inputs(bad)
+
+
+def test_cache_tells_the_csv_runs_of_one_folder_apart(tmp_path):
+    """Two CSV runs side by side share their folder's files but are two logs, two entries."""
+    from gridnav.cli import _csv_mapping, _fix_options, _frames, read_log, reader_namespace
+    for run, speed in (("a", 0.1), ("b", 0.3)):
+        t = np.arange(0.0, 10.0, 0.2)
+        np.savetxt(tmp_path / f"{run}_dvl.csv", np.c_[t, np.full_like(t, speed), 0 * t, 0 * t], delimiter=",",
+                   header="time,vx,vy,vz", comments="")
+        np.savetxt(tmp_path / f"{run}_ahrs.csv", np.c_[t, 0 * t], delimiter=",", header="time,yaw", comments="")
+    args = reader_namespace({})
+    cache = LogCache(tmp_path / "cache")
+    got = {}
+    for run in ("a", "b", "a"):
+        path = tmp_path / f"{run}_dvl.csv"
+        log, outcome = read_log(args, path, EstimatorConfig(), _frames(args), _csv_mapping(args), _fix_options(args),
+                                cache)
+        got.setdefault(run, []).append((outcome, float(log.dvl.v_body[0, 0])))
+    assert got["a"] == [("miss", 0.1), ("hit", 0.1)] and got["b"] == [("miss", 0.3)]

@@ -97,10 +97,11 @@ def _file_digest(path: Path) -> str:
 
 
 def file_content_hash(path) -> str:
-    """SHA-256 of the content (and relative names) of every file the log at ``path`` consists of:
-    the file; every CSV and TOML file beside a CSV log or run file; every file of a folder."""
+    """SHA-256 of the name of ``path`` and of the content (and relative names) of every file the log
+    at ``path`` consists of: the file; every CSV and TOML file beside a CSV log or run file (the
+    name tells the runs of a folder apart); every file of a folder."""
     path = Path(path)
-    h = hashlib.sha256()
+    h = hashlib.sha256(b"input\0" + os.fsencode(path.name) + b"\0")  # which run of a folder of CSV runs
     base = path if path.is_dir() else path.parent
     for f in _log_files(path):
         h.update(f.relative_to(base).as_posix().encode() + b"\0" + _file_digest(f).encode())
