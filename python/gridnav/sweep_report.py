@@ -136,8 +136,10 @@ def write_report(frame, out, grid_names: Sequence[str], estimator: str = "grid",
     files = []
     name = ESTIMATOR_NAMES.get(estimator, estimator)
     varied = [n for n in grid_names if frame[f"param_{n}"].nunique(dropna=False) > 1] if len(frame) else []
+    cols = [f"param_{n}" for n in grid_names]
+    n_sets = len(frame[cols].astype(str).drop_duplicates()) if cols and len(frame) else 1
     lines = ["# gridnav sweep", "",
-             f"{frame['log'].nunique()} logs x {len(ranking(frame, grid_names, estimator)) or 1} parameter sets; "
+             f"{frame['log'].nunique()} logs x {n_sets} parameter sets; "
              f"ranked by the {name} RMSE (`{estimator}_rmse_m`), mean over the logs.", ""]
     lines += [f"- {n}" for n in notes]
     failed = frame[frame["status"] != "ok"] if "status" in frame else frame.iloc[:0]
@@ -188,6 +190,14 @@ def write_report(frame, out, grid_names: Sequence[str], estimator: str = "grid",
     else:
         lines += ["", f"No {name} RMSE: no log had a reference (truth or withheld fixes, --fix-period) "
                   "or every task failed."]
+        ok = frame[frame["status"] == "ok"] if "status" in frame else frame
+        if len(ok) and "grid_vs_dead_reckoning_pct" in ok:
+            lines += ["", "Largest distance between the grid-cell and dead-reckoning paths, % of the distance "
+                      "travelled:", "", "| log | " + " | ".join(grid_names) + " | grid vs DR [%] |",
+                      "|---|" + "---|" * len(grid_names) + "---:|"]
+            for _, r in ok.iterrows():
+                lines.append(f"| {r['log']} | " + "".join(f"{r[c]} | " for c in cols)
+                             + f"{_fmt(r['grid_vs_dead_reckoning_pct'])} |")
     if len(failed):
         lines += ["", "## Failed tasks", "", "| log | parameters | error |", "|---|---|---|"]
         for _, r in failed.iterrows():
