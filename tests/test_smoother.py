@@ -97,6 +97,13 @@ def test_rts_smoother_equals_batch_least_squares():
     bad[3, 0, 0] = np.nan
     with pytest.raises(ValueError, match="not finite"):
         _core.RtsSmoother(2).smooth(np.broadcast_to(F, (N, 2, 2)), xp, bad, xf, Pf)
+    bad[3] = np.diag([1.0, -1.0])  # indefinite: an error, not a silent result
+    with pytest.raises(RuntimeError, match="time point 3 is not positive semi-definite"):
+        _core.RtsSmoother(2).smooth(np.broadcast_to(F, (N, 2, 2)), xp, bad, xf, Pf)
+    singular = Pp.copy()
+    singular[3] = np.diag([Pp[3, 0, 0], 0.0])  # semi-definite: the pseudo-inverse, finite
+    xs_singular, _ = _core.RtsSmoother(2).smooth(np.broadcast_to(F, (N, 2, 2)), xp, singular, xf, Pf)
+    assert np.all(np.isfinite(xs_singular))
 
 
 def test_angle_components_may_be_kept_wrapped():

@@ -2,6 +2,7 @@
 #include "gridnav/estimator/rts_smoother.hpp"
 
 #include <cmath>
+#include <limits>
 #include <stdexcept>
 #include <string>
 #include <utility>
@@ -61,10 +62,16 @@ void RtsSmoother::smooth() {
     // C_k = P_k|k F^T P_k+1|k^-1 (eq. 110), by a solve with the symmetric P_k+1|k.
     const Eigen::MatrixXd PFt = P_filt_[k] * F_[i].transpose();
     const Eigen::LDLT<Eigen::MatrixXd> ldlt(P_pred_[i]);
-    if (ldlt.info() != Eigen::Success || !ldlt.isPositive())
+    // Rounding may leave a pivot of a semi-definite P_k+1|k slightly below zero: tolerated (the
+    // pseudo-inverse below), a clearly negative one is an error.
+    const Eigen::VectorXd D = ldlt.vectorD();
+    const double scale = D.cwiseAbs().maxCoeff();
+    if (ldlt.info() != Eigen::Success || !(D.minCoeff() >= -1e-12 * scale))
       throw std::runtime_error("RtsSmoother: the predicted covariance of time point " + std::to_string(i) +
                                " is not positive semi-definite");
-    Eigen::MatrixXd C = ldlt.solve(PFt.transpose()).transpose();
+    Eigen::MatrixXd C = ldlt.isPositive()
+                            ? Eigen::MatrixXd(ldlt.solve(PFt.transpose()).transpose())
+                            : Eigen::MatrixXd::Constant(dim_, dim_, std::numeric_limits<double>::quiet_NaN());
     if (!C.allFinite()) {
       // A singular P_k+1|k (a state with neither noise nor uncertainty): pseudo-inverse.
       const Eigen::MatrixXd pinv = P_pred_[i].completeOrthogonalDecomposition().pseudoInverse();
