@@ -103,6 +103,8 @@ py::typing::Dict<py::str, py::int_> counters_dict(const EstimatorCounters& c) {
   d["fusion_recoveries"] = c.fusion_recoveries;
   d["depth_received"] = c.depth_received;
   d["depth_rejected"] = c.depth_rejected;
+  d["depth_gated"] = c.depth_gated;
+  d["depth_recoveries"] = c.depth_recoveries;
   d["reruns"] = c.reruns;
   d["module_reanchors"] = c.module_reanchors;
   d["phase_decode_failures"] = c.phase_decode_failures;
@@ -507,6 +509,8 @@ builds one and documents every field).  Validated when the estimator is built.)d
       .def_readwrite("grid_process_noise", &EstimatorParams::grid_process_noise)
       .def_readwrite("fix_delay_window_s", &EstimatorParams::fix_delay_window_s)
       .def_readwrite("default_depth_std", &EstimatorParams::default_depth_std)
+      .def_readwrite("depth_rejection_threshold", &EstimatorParams::depth_rejection_threshold)
+      .def_readwrite("depth_recovery_count", &EstimatorParams::depth_recovery_count)
       .def_readwrite("fusion", &EstimatorParams::fusion)
       .def_readwrite("record_cells", &EstimatorParams::record_cells)
       .def_property(

@@ -57,13 +57,14 @@ def test_bad_param_is_named_before_any_log_is_read(tmp_path, capsys, param, expe
     assert "missing.bag" not in err and not out.exists()
 
 
-_INT_FIELDS = ["nx", "ny", "seed", "settle_steps", "max_settle_steps", "fix_recovery_count"]
+_INT_FIELDS = ["nx", "ny", "seed", "settle_steps", "max_settle_steps", "fix_recovery_count", "depth_recovery_count"]
 _BOOL_FIELDS = ["ekf", "use_yaw_rate", "fusion", "module_feedback"]
 _FLOAT_FIELDS = ["I", "T", "sigma", "tau", "alpha", "beta", "gamma", "max_shift", "default_dvl_std",
                  "default_yaw_std", "default_yaw_rate_std", "heading_bias_std", "dvl_scale_std",
                  "max_speed_mps", "max_gap_s", "max_imu_gap_s", "max_latency_s", "settle_tolerance",
                  "gap_speed_std", "initial_position_std", "initial_z", "heading_offset", "fix_rejection_threshold",
-                 "grid_process_noise", "fix_delay_window_s", "default_depth_std", "heading_offset_std",
+                 "grid_process_noise", "fix_delay_window_s", "default_depth_std", "depth_rejection_threshold",
+                 "heading_offset_std",
                  "heading_offset_random_walk", "dvl_scale_random_walk", "module_ratio", "module_orientation_step",
                  "phase_tolerance", "decode_range_m", "noise_std"]
 

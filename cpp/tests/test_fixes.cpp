@@ -198,6 +198,62 @@ TEST(VerticalChannel, DepthAndVerticalVelocityMakeZ) {
   EXPECT_GT(z.variance() - before, (0.5 * 10.0) * (0.5 * 10.0));
 }
 
+TEST(VerticalChannel, DepthGateRefusesAnOutlierAndRecoversFromAStep) {
+  using gridnav::DepthDecision;
+  gridnav::VerticalChannel z(0.0, 5.0, 0.5, 5.0, 3);
+  for (int k = 0; k <= 10; ++k) {
+    z.set_velocity(0.1 * k, 0.0, 1e-6);
+    EXPECT_EQ(z.add_depth(0.1 * k, 10.0, 4e-4), DepthDecision::kAccepted);
+  }
+  // One sample 4.2e6 m deep (a 1e12 Pa glitch) is refused: z does not move.
+  z.set_velocity(1.1, 0.0, 1e-6);
+  EXPECT_EQ(z.add_depth(1.1, 4.2e6, 4e-4), DepthDecision::kRejected);
+  EXPECT_NEAR(z.z(), -10.0, 1e-9);
+  // A good sample after it is accepted and ends the run.
+  z.set_velocity(1.2, 0.0, 1e-6);
+  EXPECT_EQ(z.add_depth(1.2, 10.0, 4e-4), DepthDecision::kAccepted);
+  // The sensor steps 2 m (re-zeroed): three agreeing rejections, then z follows it.
+  EXPECT_EQ(z.add_depth(1.3, 12.0, 4e-4), DepthDecision::kRejected);
+  EXPECT_EQ(z.add_depth(1.4, 12.01, 4e-4), DepthDecision::kRejected);
+  EXPECT_EQ(z.add_depth(1.5, 11.99, 4e-4), DepthDecision::kRecovered);
+  EXPECT_DOUBLE_EQ(z.z(), -11.99);
+  EXPECT_EQ(z.add_depth(1.6, 12.0, 4e-4), DepthDecision::kAccepted);
+  // Scattered outliers never agree: no recovery.
+  EXPECT_EQ(z.add_depth(1.7, 100.0, 4e-4), DepthDecision::kRejected);
+  EXPECT_EQ(z.add_depth(1.8, -50.0, 4e-4), DepthDecision::kRejected);
+  EXPECT_EQ(z.add_depth(1.9, 300.0, 4e-4), DepthDecision::kRejected);
+  EXPECT_EQ(z.add_depth(2.0, 7.0, 4e-4), DepthDecision::kRejected);
+  EXPECT_NEAR(z.z(), -12.0, 0.01);
+}
+
+TEST(VerticalChannel, StreamingEstimatorCountsGatedDepth) {
+  gridnav::EstimatorParams p;
+  p.fusion = false;
+  p.ekf = false;
+  gridnav::StreamingEstimator est(p);
+  std::vector<gridnav::EstimateOutput> out;
+  for (int k = 0; k <= 20; ++k) {
+    const double t = 0.1 * k;
+    gridnav::ImuSample imu;
+    imu.t = t;
+    est.add_imu(imu);
+    gridnav::DepthSample d;
+    d.t = t;
+    d.depth = k == 10 ? 4.2e6 : 5.0;
+    d.var = 4e-4;
+    est.add_depth(d);
+    gridnav::DvlSample v;
+    v.t = t + 0.01;
+    est.add_dvl(v);
+    for (auto& o : est.poll()) out.push_back(o);
+  }
+  for (auto& o : est.flush()) out.push_back(o);
+  EXPECT_EQ(est.counters().depth_gated, 1u);
+  EXPECT_EQ(est.counters().depth_recoveries, 0u);
+  ASSERT_FALSE(out.empty());
+  for (const auto& o : out) EXPECT_NEAR(o.z, -5.0, 0.01);
+}
+
 // ------------------------------------------------------------------------ fusion and late fixes
 
 // A lawnmower at 0.5 m/s with 60 s legs; the IMU reads the heading 8 deg low, the DVL 1 % slow.

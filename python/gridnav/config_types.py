@@ -45,6 +45,8 @@ FIELD_TYPES = {
     "fix_recovery_count": ("int", "an integer >= 0 (0 = never)"),
     "grid_process_noise": ("float", "a number >= 0 (m^2/s)"),
     "fix_delay_window_s": ("float", "a number >= 0 (s)"), "default_depth_std": ("float", "a number > 0 (m)"),
+    "depth_rejection_threshold": ("float", "a number > 0 (standard deviations)"),
+    "depth_recovery_count": ("int", "an integer >= 0 (0 = never)"),
     "fusion": ("bool", "true or false"),
     "heading_offset_std": ("float", "a number > 0 (rad)"),
     "heading_offset_random_walk": ("float", "a number >= 0 (rad/sqrt(s))"),

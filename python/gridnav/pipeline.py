@@ -117,6 +117,8 @@ class EstimatorConfig:
     grid_process_noise: float = 0.05
     fix_delay_window_s: float = 3.0
     default_depth_std: float = 0.02
+    depth_rejection_threshold: float = 5.0
+    depth_recovery_count: int = 5
     fusion: bool = True
     heading_offset_std: float = math.radians(30.0)
     heading_offset_random_walk: float = math.radians(0.1)
@@ -138,7 +140,7 @@ class EstimatorConfig:
             check_field_type(f.name, getattr(self, f.name))
         for name in ("default_dvl_std", "default_yaw_std", "default_yaw_rate_std", "max_gap_s", "gap_speed_std",
                      "max_imu_gap_s", "max_latency_s", "max_speed_mps", "fix_rejection_threshold",
-                     "default_depth_std", "heading_offset_std"):
+                     "default_depth_std", "depth_rejection_threshold", "heading_offset_std"):
             value = getattr(self, name)
             if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
                 raise ValueError(f"{name} must be a finite number > 0, got {value!r}")

@@ -180,6 +180,10 @@ estimator:
   fix_delay_window_s: 3.0  # s of history kept: a fix that arrives late (acoustic: up to ~2 s) is
                          # applied at its measurement time by re-running it
   default_depth_std: 0.02  # m, depth std where the message has none (Bar30 class)
+  depth_rejection_threshold: 5.0  # depth innovation gate, standard deviations (a sample outside
+                         # is not used and counted, "depth input" diagnostics)
+  depth_recovery_count: 5  # successive gated depth samples that agree with each other reset z
+                         # to the sensor (0: never)
   # -- grid-Kalman fusion: an error-state filter around a grid network, estimating the heading
   #    offset and the DVL scale error from the fixes (publishes ~fusion/odom)
   fusion: true

@@ -64,6 +64,10 @@ void EstimatorParams::validate() const {
   require_non_negative(fix_delay_window_s, "fix_delay_window_s", "s");
   require_non_negative(grid_process_noise, "grid_process_noise", "m^2/s");
   require_positive(default_depth_std, "default_depth_std", "m");
+  require_positive(depth_rejection_threshold, "depth_rejection_threshold", "standard deviations");
+  if (depth_recovery_count < 0)
+    throw std::invalid_argument("depth_recovery_count must be >= 0 (0: never recover), got " +
+                                std::to_string(depth_recovery_count));
   if (!modules.empty()) {
     module_set().validate();
   } else {

@@ -39,6 +39,8 @@ void insert_by_time(Queue& queue, const Sample& s) {
 
 StreamingEstimator::Core StreamingEstimator::make_core(const EstimatorParams& p) {
   const double initial_var = p.initial_position_std * p.initial_position_std;
+  const VerticalChannel vertical(p.initial_z, p.max_gap_s, p.gap_speed_std, p.depth_rejection_threshold,
+                                 p.depth_recovery_count);
   Core core{HeadingBuffer(p.max_imu_gap_s),
             DvlQueue(),
             VelocityIntegrator(p.max_gap_s),
@@ -46,7 +48,7 @@ StreamingEstimator::Core StreamingEstimator::make_core(const EstimatorParams& p)
             GridCellEstimate(p.module_set(), p.initial_position, initial_var, p.grid_process_noise, p.module_feedback),
             std::nullopt,
             std::nullopt,
-            VerticalChannel(p.initial_z, p.max_gap_s, p.gap_speed_std),
+            vertical,
             FixGate(p.fix_rejection_threshold, p.fix_recovery_count),
             FixGate(p.fix_rejection_threshold, p.fix_recovery_count),
             FixGate(p.fix_rejection_threshold, p.fix_recovery_count),
@@ -192,10 +194,15 @@ void StreamingEstimator::feed_depth(const DepthSample& sample) {
   }
   if (is_late(sample.t)) {
     if (!replaying_) ++core_.counters.fixes_too_old;
-    core_.vertical.add_depth(core_.vertical.time(), sample.depth, depth_variance(sample));
+    count_depth(core_.vertical.add_depth(core_.vertical.time(), sample.depth, depth_variance(sample)));
     return;
   }
   insert_by_time(core_.depth, sample);
+}
+
+void StreamingEstimator::count_depth(DepthDecision decision) {
+  if (decision == DepthDecision::kRejected) ++core_.counters.depth_gated;
+  if (decision == DepthDecision::kRecovered) ++core_.counters.depth_recoveries;
 }
 
 double StreamingEstimator::depth_variance(const DepthSample& s) const {
@@ -273,7 +280,7 @@ void StreamingEstimator::consume_until(double t) {
     } else if (depth_due && t_depth == next) {
       const DepthSample d = core_.depth.front();
       core_.depth.pop_front();
-      core_.vertical.add_depth(d.t, d.depth, depth_variance(d));
+      count_depth(core_.vertical.add_depth(d.t, d.depth, depth_variance(d)));
     } else {
       const PositionFix f = core_.fixes.front();
       core_.fixes.pop_front();

@@ -45,18 +45,43 @@ void VerticalChannel::set_velocity(double t, double w, double var) {
   held_ = 0;
 }
 
-void VerticalChannel::add_depth(double t, double depth, double var) {
+DepthDecision VerticalChannel::add_depth(double t, double depth, double var) {
   predict(t);
   const double z_meas = -depth;
   if (!has_depth_) {  // the first depth sample sets z outright
     z_ = z_meas;
     var_ = var;
     has_depth_ = true;
-    return;
+    return DepthDecision::kAccepted;
   }
-  const double k = var_ / (var_ + var);
-  z_ += k * (z_meas - z_);
-  var_ = (1.0 - k) * var_;
+  // The gate (eq. 84a): the squared innovation against its variance.
+  const double y = z_meas - z_;
+  const double s = var_ + var;
+  const double t2 = threshold_ * threshold_;
+  const bool inside = s > 0.0 && std::isfinite(s) && y * y < t2 * s;
+  if (inside) {
+    rejected_.clear();
+    const double k = var_ / s;
+    z_ += k * y;
+    var_ = (1.0 - k) * var_;
+    return DepthDecision::kAccepted;
+  }
+  if (recovery_count_ <= 0) return DepthDecision::kRejected;
+  rejected_.push_back({y, var});
+  if (static_cast<int>(rejected_.size()) > recovery_count_) rejected_.erase(rejected_.begin());
+  if (static_cast<int>(rejected_.size()) < recovery_count_) return DepthDecision::kRejected;
+  // Recovery (eq. 84b): the last recovery_count innovations agree with their mean.
+  double mean = 0.0;
+  for (const Rejected& r : rejected_) mean += r.y;
+  mean /= static_cast<double>(rejected_.size());
+  for (const Rejected& r : rejected_) {
+    const double e = r.y - mean;
+    if (!(e * e < t2 * r.var)) return DepthDecision::kRejected;
+  }
+  rejected_.clear();
+  z_ = z_meas;
+  var_ = var;
+  return DepthDecision::kRecovered;
 }
 
 }  // namespace gridnav

@@ -31,6 +31,8 @@ struct EstimatorCounters {
   std::size_t fusion_fixes_accepted = 0, fusion_fixes_rejected = 0, fusion_recoveries = 0;
   std::size_t depth_received = 0;         ///< add_depth calls
   std::size_t depth_rejected = 0;         ///< non-finite depth samples
+  std::size_t depth_gated = 0;            ///< depth samples that failed the depth gate (not used)
+  std::size_t depth_recoveries = 0;       ///< ... runs of consistent gated samples that reset z
   std::size_t reruns = 0;                 ///< times the recent history was re-run for a late sample
   std::size_t module_reanchors = 0;       ///< several grid modules: place-cell feedback re-anchorings
   std::size_t phase_decode_failures = 0;  ///< ... decodes with no position consistent with every phase

@@ -73,6 +73,11 @@ struct EstimatorParams {
   double fix_delay_window_s = 3.0;
   /// m: depth standard deviation where a sample reports none (Bar30 class), > 0.
   double default_depth_std = 0.02;
+  /// Depth samples: the innovation gate in standard deviations (> 0; the default 5 refuses a
+  /// consistent sample with probability 6e-7) and the run of consistent rejections that resets z
+  /// to the depth sensor (>= 0; 0: never).  See docs/model.md, eqs. 84a-84b.
+  double depth_rejection_threshold = 5.0;
+  int depth_recovery_count = 5;
   /// Grid modules of the grid-cell estimate.  Empty (the default): one module from `network` and
   /// `integrator`, the paper's; else these (ModuleSetParams::default_modules gives a set), whose
   /// phases give the position (PhaseDecoder), with phase_tolerance (sheet units) and

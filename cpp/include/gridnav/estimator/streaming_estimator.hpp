@@ -97,7 +97,8 @@ class StreamingEstimator {
   /// A position fix, stamped at its measurement time.  Non-finite values or a horizontal
   /// covariance that is not positive definite: counted (fixes_invalid) and ignored.
   void add_fix(const PositionFix& fix);
-  /// A depth sample.  Non-finite: counted (depth_rejected) and ignored.
+  /// A depth sample.  Non-finite: counted (depth_rejected) and ignored; outside the depth gate:
+  /// counted (depth_gated, depth_recoveries; VerticalChannel::add_depth).
   void add_depth(const DepthSample& sample);
 
   /// Outputs produced since the last poll (or run), oldest first.
@@ -201,6 +202,7 @@ class StreamingEstimator {
   void end_of_input();
   Eigen::Matrix2d horizontal_dvl_covariance(const Eigen::Matrix3d& cov) const;
   double depth_variance(const DepthSample& sample) const;
+  void count_depth(DepthDecision decision);  // depth_gated, depth_recoveries
   double gap_variance_now() const;
   double gap_variance(const std::optional<double>& since, double t) const;
 
