@@ -44,10 +44,14 @@ See :mod:`gridnav.io.assemble` for the report keys; this reader adds ``source``,
 ``time_source``, ``frames``, ``dvl_topic``/``imu_topic``/``truth_topic``, ``messages``
 ({topic: messages read}), ``imu_dropped_no_orientation``, ``truth_dropped_no_fix``; with
 fixes ``fix_topics``, ``fixes_per_topic`` ({topic: fixes kept}), ``fixes_no_fix_skipped``
-and ``fixes_nonfinite_skipped`` ({topic: messages skipped}), ``fixes_default_cov``
+and ``fixes_nonfinite_skipped`` ({topic: messages skipped}), ``fixes_invalid_skipped``
+({topic: {"latitude" | "longitude" | "altitude": invalid NavSatFix messages skipped}, see
+:func:`navsat_problem`}), ``fixes_default_cov``
 ({topic: fixes given fix_std}), ``fix_std_m`` and ``datum`` ({"lat_deg", "lon_deg",
 "alt_m", "from": "--datum" | "first fix"}, where a NavSatFix was read); with depth
-``depth_topic``, ``depth_source`` (what the depth was computed from) and, for FluidPressure,
+``depth_topic``, ``depth_source`` (what the depth was computed from),
+``depth_implausible_skipped`` (depths beyond DEPTH_MAX_M or DEPTH_MAX_ABOVE_SURFACE_M above
+the surface, skipped with a warning) and, for FluidPressure,
 ``water_density_kg_m3`` and ``atmospheric_pressure_pa``.
 
 All topics of one bag are taken to share the conventions of ``frames`` (reference poses use
@@ -87,6 +91,15 @@ DEFAULT_FIX_STD = 2.0
 #: A fix's vertical variance at or above this (m^2, a 100 m std) means "z not measured"
 #: (write_bag writes 1e6 there; drivers use 1e6 or 99999): the fix then has no z (NaN).
 UNMEASURED_Z_VARIANCE = 1e4
+#: m: a depth sample deeper than this (the deepest ocean is 10.9 km) or more than
+#: DEPTH_MAX_ABOVE_SURFACE_M above the surface (a depth sensor reads about 0 in air; the
+#: surface pressure of a mountain lake is some 2 m of water below sea level's) cannot be real: refused
+#: at conversion, counted (a 1e12 Pa sample would put z at -4.2e6 m; a FluidPressure below 0 is negative depth).
+DEPTH_MAX_M = 11000.0
+DEPTH_MAX_ABOVE_SURFACE_M = 50.0
+#: m: a NavSatFix altitude beyond this magnitude (ellipsoidal; real ones lie within about
+#: -500 m and 10 km, aircraft 20 km) is refused as corrupt (1e300 would round every fix to the datum).
+NAVSAT_MAX_ABS_ALTITUDE_M = 1e5
 
 ProgressCallback = Callable[[int, int], None]
 
@@ -591,18 +604,29 @@ def read_bag(path, dvl_topic: Optional[str] = None, imu_topic: Optional[str] = N
         report["fix_std_m"] = fix_std
         if datum is None:  # the first fix (by stamp) over every NavSatFix topic
             datum_from = "first fix"
-            firsts = [(t, f["latlonalt"]) for topic in chosen["fixes"] for t, f in fix_raw[topic]
-                      if f["latlonalt"] is not None and _navsat_has_fix(f)]
-            if firsts:
-                datum = tuple(float(v) for v in min(firsts, key=lambda item: item[0])[1])
+            firsts = [(t, f) for topic in chosen["fixes"] for t, f in fix_raw[topic]
+                      if f["latlonalt"] is not None and not navsat_problem(f)]
+            if firsts:  # the first valid one: an invalid fix is skipped (below), never the datum
+                datum = navsat_datum(min(firsts, key=lambda item: item[0])[1])
         else:
             datum_from = "--datum"
-        per_topic, no_fix, nonfinite, default_cov = {}, {}, {}, {}
+        per_topic, no_fix, nonfinite, default_cov, invalid = {}, {}, {}, {}, {}
         for topic in chosen["fixes"]:
             conv = convert_fix_fields(fix_raw[topic], frames, fix_std, datum)
             keep = conv["keep"]
             no_fix[topic] = int(np.count_nonzero(conv["no_fix"]))
-            nonfinite[topic] = int(np.count_nonzero(~keep & ~conv["no_fix"]))
+            bad = [r for r in conv["reason"] if r and not r.startswith("status")]
+            nonfinite[topic] = sum(r == "non-finite position" for r in bad)
+            kinds: Dict[str, int] = {}
+            for r in bad:
+                if r != "non-finite position":
+                    kinds[_problem_kind(r)] = kinds.get(_problem_kind(r), 0) + 1
+            invalid[topic] = kinds
+            if kinds:
+                first = next(r for r in bad if r != "non-finite position")
+                report["notes"].append(
+                    f"fix topic {topic}: {sum(kinds.values())} invalid NavSatFix messages were skipped ("
+                    + ", ".join(f"{n} {kind}" for kind, n in sorted(kinds.items())) + f"; the first: {first})")
             default_cov[topic] = int(np.count_nonzero(conv["default_cov"] & keep))
             per_topic[topic] = int(np.count_nonzero(keep))
             if no_fix[topic]:
@@ -620,6 +644,7 @@ def read_bag(path, dvl_topic: Optional[str] = None, imu_topic: Optional[str] = N
         report["fixes_per_topic"] = per_topic
         report["fixes_no_fix_skipped"] = no_fix
         report["fixes_nonfinite_skipped"] = nonfinite
+        report["fixes_invalid_skipped"] = invalid
         report["fixes_default_cov"] = default_cov
         navsat = [t for t in chosen["fixes"] if types[t] == rosmsg.NAVSATFIX]
         if datum is not None and navsat:
@@ -649,10 +674,20 @@ def read_bag(path, dvl_topic: Optional[str] = None, imu_topic: Optional[str] = N
         else:
             report["depth_source"] = f"{kind} position z (world {frames.world}; depth = -z up)"
         conv = convert_depth_fields(raw["depth"], frames, water_density, atmospheric_pressure)
-        keep = conv["keep"]
-        if np.any(~keep):
-            report["notes"].append(f"depth topic {topic}: {int(np.count_nonzero(~keep))} messages with a "
+        keep, implausible = conv["keep"], conv["implausible"]
+        nonfinite_depth = int(np.count_nonzero(~keep & ~implausible))
+        if nonfinite_depth:
+            report["notes"].append(f"depth topic {topic}: {nonfinite_depth} messages with a "
                                    "non-finite value were skipped")
+        report["depth_implausible_skipped"] = int(np.count_nonzero(implausible))
+        if np.any(implausible):
+            first = int(np.flatnonzero(implausible)[0])
+            what = ("" if kind != rosmsg.FLUID_PRESSURE
+                    else f" (fluid_pressure {raw['depth'][first][1]['pressure']:.6g} Pa)")
+            report.setdefault("warnings", []).append(
+                f"depth topic {topic}: {report['depth_implausible_skipped']} messages with an impossible depth "
+                f"(deeper than {DEPTH_MAX_M:g} m or more than {DEPTH_MAX_ABOVE_SURFACE_M:g} m above the surface) "
+                f"were skipped; the first: {conv['depth'][first]:.6g} m at {conv['t'][first]:.3f} s{what}")
         t_rec = np.asarray(received["depth"], dtype=float)
         depth = {"t": conv["t"][keep], "depth": conv["depth"][keep], "var": conv["var"][keep],
                  "t_record": t_rec[keep], "source": f"depth topic {topic}"}
@@ -748,6 +783,35 @@ def _navsat_has_fix(fields: dict) -> bool:
     return fields["status"] is None or fields["status"] > rosmsg.NAVSAT_STATUS_NO_FIX
 
 
+def navsat_problem(fields: dict) -> str:
+    """"" when NavSatFix fields (rosmsg.fix_fields) make a usable fix, else why not: status
+    NO_FIX, a latitude outside [-90, 90] deg or a longitude outside [-180, 180] deg (NaN and
+    Inf included), or an altitude that is infinite or beyond NAVSAT_MAX_ABS_ALTITUDE_M. A NaN
+    altitude is allowed (a 2-D fix): the fix has no z. Each message is judged on its own."""
+    if not _navsat_has_fix(fields):
+        return "status NO_FIX"
+    lat, lon, alt = (float(v) for v in fields["latlonalt"])
+    if not -90.0 <= lat <= 90.0:
+        return f"latitude {lat:g} outside [-90, 90] deg"
+    if not -180.0 <= lon <= 180.0:
+        return f"longitude {lon:g} outside [-180, 180] deg"
+    if not (math.isnan(alt) or abs(alt) <= NAVSAT_MAX_ABS_ALTITUDE_M):
+        return f"altitude {alt:g} outside [-{NAVSAT_MAX_ABS_ALTITUDE_M:g}, {NAVSAT_MAX_ABS_ALTITUDE_M:g}] m"
+    return ""
+
+
+def navsat_datum(fields: dict) -> Tuple[float, float, float]:
+    """The datum a valid NavSatFix makes: its latitude, longitude and altitude (0, the
+    ellipsoid, where the altitude is NaN)."""
+    lat, lon, alt = (float(v) for v in fields["latlonalt"])
+    return (lat, lon, 0.0 if math.isnan(alt) else alt)
+
+
+def _problem_kind(reason: str) -> str:
+    """The counted kind of a skip reason: its first word ("latitude", "longitude", ...)."""
+    return reason.split(" ", 1)[0] if not reason.startswith("status") else "no_fix"
+
+
 def _geodetic_to_enu_rows(lla: np.ndarray, datum: Tuple[float, float, float]) -> np.ndarray:
     """ENU (k, 3) m about datum of (k, 3) lat deg, lon deg, alt m; row by row alike whether
     converted alone (the node) or in a batch (frames._apply: no BLAS)."""
@@ -762,12 +826,15 @@ def convert_fix_fields(raw, frames: fr.FrameConfig, default_std: float = DEFAULT
 
     Returns {"t" (k,) s, "xyz" (k, 3) m ENU (z NaN where not measured), "cov" (k, 3, 3) m^2 (z
     row and column NaN there), "keep" (k,) bool (False: skipped), "no_fix" (k,) bool (a NavSatFix
-    with status NO_FIX: skipped), "default_cov" (k,) bool (given default_std), "datum"}.
+    with status NO_FIX: skipped), "reason" (k,) str ("" when kept, else why skipped: see
+    navsat_problem; "non-finite position"), "default_cov" (k,) bool (given default_std), "datum"}.
 
     Poses: position and covariance in ``frames.world``, rotated into ENU (a NED fix (n, e, d)
     becomes (e, n, -d)). NavSatFix: ENU about ``datum`` = (lat deg, lon deg, alt m), default
-    (None) the first message with a fix, which is returned as "datum" (a live user passes it
-    back with the next message); its covariance is already ENU. A covariance that is unknown
+    (None) the first *valid* NavSatFix (navsat_problem; NaN altitude: 0), which is returned as
+    "datum" (a live user passes it back with the next message); an invalid one is skipped with
+    its reason and never becomes the datum. A fix with a NaN altitude is placed on the tangent
+    plane at the datum's altitude and has no z. Its covariance is already ENU. A covariance that is unknown
     (None, all zero, a negative diagonal, non-finite) or whose horizontal block is not positive
     definite becomes default_std^2 I; a vertical variance >= UNMEASURED_Z_VARIANCE means no z;
     a non-positive one gets default_std^2. Non-finite horizontal positions are skipped (keep False).
@@ -781,20 +848,25 @@ def convert_fix_fields(raw, frames: fr.FrameConfig, default_std: float = DEFAULT
     no_fix = np.zeros(k, dtype=bool)
     default_cov = np.zeros(k, dtype=bool)
     world = np.zeros(k, dtype=bool)  # rows whose position and covariance are in frames.world
+    reason = np.full(k, "", dtype=object)
     datum = check_datum(datum)
     for i, (ti, f) in enumerate(raw):
         t[i] = ti
         if f["latlonalt"] is not None:
-            if not _navsat_has_fix(f):
-                no_fix[i], keep[i] = True, False
-                continue
-            lla = np.asarray(f["latlonalt"], dtype=float)
-            if not (np.all(np.isfinite(lla)) and abs(lla[0]) <= 90.0):
-                keep[i] = False
+            problem = navsat_problem(f)
+            if problem:
+                no_fix[i] = not _navsat_has_fix(f)
+                keep[i], reason[i] = False, problem
                 continue
             if datum is None:
-                datum = (float(lla[0]), float(lla[1]), float(lla[2]))
+                datum = navsat_datum(f)
+            lla = np.asarray(f["latlonalt"], dtype=float)
+            no_alt = math.isnan(lla[2])
+            if no_alt:
+                lla = np.array([lla[0], lla[1], datum[2]])
             xyz[i] = _geodetic_to_enu_rows(lla.reshape(1, 3), datum)[0]
+            if no_alt:
+                xyz[i, 2] = np.nan
         else:
             xyz[i] = np.asarray(f["position"], dtype=float)
             world[i] = True
@@ -810,12 +882,15 @@ def convert_fix_fields(raw, frames: fr.FrameConfig, default_std: float = DEFAULT
         xyz[world & ~z_known, 2] = np.nan
         a = frames.world_matrix
         cov[world] = np.stack([fr._congruence(a, c) for c in cov[world]])
-    keep &= np.all(np.isfinite(xyz[:, :2]), axis=1)
+    finite = np.all(np.isfinite(xyz[:, :2]), axis=1)
+    reason[keep & ~finite] = "non-finite position"
+    keep &= finite
     h = cov[:, :2, :2]
-    det = h[:, 0, 0] * h[:, 1, 1] - h[:, 0, 1] * h[:, 1, 0]
     usable = (~fr.is_unknown_covariance(cov) if k else np.zeros(0, bool))
-    usable &= np.all(np.isfinite(h), axis=(1, 2)) & (h[:, 0, 0] > 0) & (h[:, 1, 1] > 0) & (det > 0)
-    usable &= np.abs(h[:, 0, 1] - h[:, 1, 0]) <= 1e-9 * np.maximum(h[:, 0, 0], h[:, 1, 1])
+    with np.errstate(invalid="ignore", over="ignore"):  # a non-finite or huge covariance: not usable
+        det = h[:, 0, 0] * h[:, 1, 1] - h[:, 0, 1] * h[:, 1, 0]
+        usable &= np.all(np.isfinite(h), axis=(1, 2)) & (h[:, 0, 0] > 0) & (h[:, 1, 1] > 0) & (det > 0)
+        usable &= np.abs(h[:, 0, 1] - h[:, 1, 0]) <= 1e-9 * np.maximum(h[:, 0, 0], h[:, 1, 1])
     default_cov |= ~usable
     var = default_std ** 2
     cov[default_cov] = var * np.eye(3)
@@ -825,7 +900,7 @@ def convert_fix_fields(raw, frames: fr.FrameConfig, default_std: float = DEFAULT
     xyz[no_z, 2] = np.nan
     cov[no_z, 2, :] = np.nan
     cov[no_z, :, 2] = np.nan
-    return {"t": t, "xyz": xyz, "cov": cov, "keep": keep, "no_fix": no_fix,
+    return {"t": t, "xyz": xyz, "cov": cov, "keep": keep, "no_fix": no_fix, "reason": reason,
             "default_cov": default_cov, "datum": datum}
 
 
@@ -850,7 +925,9 @@ def convert_depth_fields(raw, frames: fr.FrameConfig, water_density: float = WAT
                          atmospheric_pressure: float = ATMOSPHERIC_PA) -> dict:
     """Depth messages [(t, rosmsg.depth_fields(msg, type)), ...] -> {"t" (k,) s, "depth" (k,) m
     positive down, "var" (k,) m^2 (NaN: unknown, the estimator's default_depth_std), "keep"
-    (k,) bool (finite)}. Shared by read_bag and the ROS node.
+    (k,) bool (finite and plausible), "implausible" (k,) bool (finite, but deeper than
+    DEPTH_MAX_M or more than DEPTH_MAX_ABOVE_SURFACE_M above the surface: skipped)}. Shared by
+    read_bag and the ROS node.
 
     FluidPressure: depth = (p - atmospheric_pressure) / (water_density g), variance likewise
     (:mod:`gridnav.io.pressure`). Float64: the depth itself. Poses: the position in
@@ -871,7 +948,10 @@ def convert_depth_fields(raw, frames: fr.FrameConfig, water_density: float = WAT
             depth[i] = -fr.world_to_enu_position(np.asarray(f["position"], float), frames)[2]
             var[i] = f["z_var"]
     var = np.where(np.isfinite(var) & (var > 0), var, np.nan)
-    return {"t": t, "depth": depth, "var": var, "keep": np.isfinite(depth)}
+    finite = np.isfinite(depth)
+    with np.errstate(invalid="ignore"):
+        implausible = finite & ((depth > DEPTH_MAX_M) | (depth < -DEPTH_MAX_ABOVE_SURFACE_M))
+    return {"t": t, "depth": depth, "var": var, "keep": finite & ~implausible, "implausible": implausible}
 
 
 def _convert_truth(raw, frames: fr.FrameConfig, report: dict, t_record=None,
