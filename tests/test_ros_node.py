@@ -638,7 +638,8 @@ def _check_diagnostics_layout(records: list, node: str, dvl_topic: str) -> None:
         assert [st["name"] for st in statuses] == [f"{node}: DVL input", f"{node}: IMU input", f"{node}: estimator"]
         assert [st["hardware_id"] for st in statuses] == [dvl_topic, "/imu/data", f"/{node}"]
         assert [kv["key"] for kv in statuses[0]["values"]] == [
-            "topic", "messages", "last_stamp_s", "timeout_s", "type", "invalid_samples", "wrong_type_messages"]
+            "topic", "messages", "last_stamp_s", "timeout_s", "type", "invalid_samples", "wrong_type_messages",
+            "ahead_refused"]
         assert [kv["key"] for kv in statuses[1]["values"]] == [
             "topic", "messages", "last_stamp_s", "timeout_s", "no_orientation_messages"]
         keys = [kv["key"] for kv in statuses[2]["values"]]
@@ -1102,3 +1103,105 @@ def test_node_with_fixes_and_depth_matches_offline_replay_and_takes_an_initial_p
         cov0 = np.array(grid[0]["pose"]["covariance"]).reshape(6, 6)
         assert cov0[0, 0] >= 0.25 and grid[0]["pose"]["pose"]["position"]["z"] == pytest.approx(-5.0, abs=0.01)
         assert _estimator_values(_records(out), node)["estimator_resets"] == "1"
+
+
+#: A live session of hostile inputs (issue 15, items 3, 7 and 11), published by one rospy script.
+HOSTILE_PUB = r'''
+import math, sys, time
+import rospy
+from geometry_msgs.msg import PoseWithCovarianceStamped, TwistWithCovarianceStamped
+from sensor_msgs.msg import FluidPressure, Imu, NavSatFix
+rospy.init_node("hostile_pub", anonymous=True)
+pubs = {"imu": rospy.Publisher("/imu/data", Imu, queue_size=100),
+        "dvl": rospy.Publisher("/dvl/twist", TwistWithCovarianceStamped, queue_size=100),
+        "gps": rospy.Publisher("/gps/fix", NavSatFix, queue_size=100),
+        "p": rospy.Publisher("/pressure", FluidPressure, queue_size=100),
+        "pose": rospy.Publisher("/initialpose", PoseWithCovarianceStamped, queue_size=10)}
+deadline = time.time() + 30
+while any(p.get_num_connections() == 0 for p in pubs.values()) and time.time() < deadline:
+    time.sleep(0.05)
+time.sleep(0.5)
+def stamp(msg, ahead=0.0):
+    msg.header.stamp = rospy.Time.from_sec(rospy.get_time() + ahead)
+    return msg
+def fix(lat, lon):
+    m = NavSatFix(latitude=lat, longitude=lon, altitude=float("nan"))
+    m.header.frame_id = "gps"
+    return stamp(m)
+def pose(x, var):
+    m = PoseWithCovarianceStamped()
+    m.pose.pose.position.x, m.pose.pose.orientation.w = x, 1.0
+    m.pose.covariance = [var if i in (0, 7) else 0.0 for i in range(36)]
+    return stamp(m)
+rate = rospy.Rate(20)
+for i in range(120):
+    imu = Imu()
+    imu.orientation.w = 1.0
+    imu.orientation_covariance[8] = 3e-4
+    pubs["imu"].publish(stamp(imu))
+    if i % 4 == 0:
+        dvl = TwistWithCovarianceStamped()
+        dvl.twist.twist.linear.x = 0.2
+        pubs["dvl"].publish(stamp(dvl))
+        pubs["p"].publish(stamp(FluidPressure(fluid_pressure=1e12 if i == 40 else 101325.0 + 1025 * 9.80665 * 2.0)))
+    if i == 30:
+        dvl = TwistWithCovarianceStamped()
+        pubs["dvl"].publish(stamp(dvl, ahead=1e5))
+    if i == 10:
+        pubs["gps"].publish(fix(47.6, 1e6))           # the first fix: impossible
+    if i in (20, 60):
+        pubs["gps"].publish(fix(47.6 + 1e-6 * i, -122.3))
+    if i == 70:
+        pubs["pose"].publish(pose(1e300, 0.25))
+    if i == 75:
+        pubs["pose"].publish(pose(1.0, float("nan")))
+    rate.sleep()
+time.sleep(1.0)
+'''
+
+
+def test_node_refuses_a_bad_datum_impossible_depth_a_dvl_far_ahead_and_a_bad_initial_pose(ros_graph):
+    """Live: a first NavSatFix at longitude 1e6 is skipped (fix input WARN) and the next valid fix
+    is the datum, so later fixes convert; a 1e12 Pa pressure is refused (depth input WARN) and z
+    stays at the 2 m depth; a DVL sample stamped 1e5 s ahead is refused (DVL input WARN) instead
+    of waiting for good; initial poses at x = 1e300 or with a NaN covariance are refused."""
+    g = ros_graph
+    g.start("node", [sys.executable, NODE_SCRIPT, "__name:=gridnav", "_diagnostics_rate:=10.0",
+                     "_sensor_timeout:=0.5", "_activity_image_rate:=0", "_estimator/ekf:=false",
+                     "_fix_topics:=[/gps/fix]", "_depth_topic:=/pressure", "_estimator/nx:=16", "_estimator/ny:=16"])
+    inputs_ = ["/imu/data", "/dvl/twist", "/gps/fix", "/pressure", "/initialpose"]
+    g.wait_until(lambda: all("/gridnav" in g.subscribers(t) for t in inputs_), 30.0, "the node's subscriptions")
+    out, ready = g.dir / "record.jsonl", g.dir / "record.ready"
+    g.start("recorder", [sys.executable, RECORDER, "--out", out, "--ready", ready, "/gridnav/grid/odom",
+                         "/diagnostics"])
+    g.wait_until(ready.exists, 30.0, "the recorder's connections")
+    script = g.dir / "hostile_pub.py"
+    script.write_text(HOSTILE_PUB)
+    pub = g.start("hostile_pub", [sys.executable, script])
+    g.wait_until(lambda: pub.poll() is not None, 60.0, "the publisher to finish")
+    assert pub.returncode == 0, g.logs()
+    time.sleep(0.5)
+    records = _records(out)
+    fixes = _statuses(records, "gridnav", "fix input")
+    assert any(lv == 1 and "fixes_invalid_skipped +1" in text for _, _, lv, text, _ in fixes), fixes
+    last = fixes[-1][4]
+    assert last["fixes_invalid_skipped"] == "1" and last["fixes_received"] == "2", last
+    assert last["datum"].startswith("47.60002000, -122.30000000"), last
+    assert "longitude 1e+06 outside [-180, 180] deg" in last["last_problem"], last
+    depth = _statuses(records, "gridnav", "depth input")
+    assert any(lv == 1 and "depth_implausible_skipped +1" in text for _, _, lv, text, _ in depth), depth
+    assert depth[-1][4]["implausible_skipped"] == "1"
+    dvl = _statuses(records, "gridnav", "DVL input")
+    assert any(lv == 1 and "dvl_ahead_refused +1" in text for _, _, lv, text, _ in dvl), dvl
+    estimator = _statuses(records, "gridnav", "estimator")
+    assert not any("outputs stalled" in text for _, _, _, text, _ in estimator), estimator
+    values = estimator[-1][4]
+    assert values["initial_poses_rejected"] == "2" and values["initial_poses"] == "0", values
+    assert values["estimator_resets"] == "0", values
+    odom = [r["msg"]["pose"]["pose"]["position"] for r in records if r["topic"] == "/gridnav/grid/odom"]
+    assert len(odom) >= 20
+    assert max(abs(p["x"]) for p in odom) < 10.0
+    assert all(abs(p["z"] + 2.0) < 0.05 for p in odom[3:]), [p["z"] for p in odom]
+    log = g.log("node")
+    assert "initial pose on /initialpose ignored" in log and "1e+300" in log and "variances" in log
+    assert g.procs["node"].poll() is None, g.logs()

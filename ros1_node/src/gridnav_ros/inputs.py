@@ -57,14 +57,17 @@ def convert_imu(msg, t: float, frames: FrameConfig) -> Optional[ImuSample]:
 
 class FixConversion(NamedTuple):
     """A converted fix message: ``fix`` (None when skipped), ``datum`` (lat deg, lon deg, alt m)
-    after the message (a NavSatFix sets it when none was given), ``skipped`` ("" when kept,
-    "no_fix": a NavSatFix with status NO_FIX, "nonfinite": no finite position) and
-    ``default_cov`` (the message had no usable covariance: fix_std^2 I was used)."""
+    after the message (a valid NavSatFix sets it when none was given), ``skipped`` ("" when kept,
+    "no_fix": a NavSatFix with status NO_FIX, "invalid": a NavSatFix whose latitude, longitude
+    or altitude is impossible (gridnav.io.bag.navsat_problem), "nonfinite": no finite
+    position), ``default_cov`` (the message had no usable covariance: fix_std^2 I was used)
+    and ``reason`` (why it was skipped, "" when kept)."""
 
     fix: Optional[PositionFix]
     datum: Optional[Tuple[float, float, float]]
     skipped: str
     default_cov: bool
+    reason: str = ""
 
 
 def convert_fix(msg, msgtype: str, t: float, source: str, frames: FrameConfig, fix_std: float,
@@ -73,12 +76,19 @@ def convert_fix(msg, msgtype: str, t: float, source: str, frames: FrameConfig, f
     converts it (source: the fix's name, its topic). datum: the ENU origin of NavSatFix fixes,
     or None: the first NavSatFix with a fix becomes it (returned; pass it back next time)."""
     out = _bag.convert_fix_fields([(t, rosmsg.fix_fields(msg, msgtype))], frames, fix_std, datum)
+    reason = str(out["reason"][0])
     if out["no_fix"][0]:
-        return FixConversion(None, out["datum"], "no_fix", False)
+        return FixConversion(None, out["datum"], "no_fix", False, reason)
     if not out["keep"][0]:
-        return FixConversion(None, out["datum"], "nonfinite", False)
+        kind = "nonfinite" if reason == "non-finite position" else "invalid"
+        return FixConversion(None, out["datum"], kind, False, reason)
     fix = PositionFix(float(out["t"][0]), out["xyz"][0], out["cov"][0], source)
     return FixConversion(fix, out["datum"], "", bool(out["default_cov"][0]))
+
+
+class ImplausibleDepth(ValueError):
+    """A depth message whose value cannot be real (gridnav.io.bag.DEPTH_MAX_M deep, or
+    DEPTH_MAX_ABOVE_SURFACE_M above the surface): skipped and counted, as read_bag does."""
 
 
 def convert_depth(msg, msgtype: str, t: float, frames: FrameConfig, water_density: float,
@@ -86,7 +96,8 @@ def convert_depth(msg, msgtype: str, t: float, frames: FrameConfig, water_densit
     """A depth message (one of rosmsg.DEPTH_TYPES) stamped t -> DepthSample (m, positive down),
     or None when its value is not finite, as read_bag converts it. Raises ValueError for a
     FluidPressure below half the atmospheric pressure (another unit, or gauge pressure: the
-    message of gridnav.io.bag.check_pressure_values)."""
+    message of gridnav.io.bag.check_pressure_values), ImplausibleDepth for a depth read_bag
+    refuses as impossible (a 1e12 Pa glitch, a Float64 of -1000 m)."""
     fields = rosmsg.depth_fields(msg, msgtype)
     if fields["pressure"] is not None:
         try:
@@ -94,6 +105,11 @@ def convert_depth(msg, msgtype: str, t: float, frames: FrameConfig, water_densit
         except _bag.LogReadError as err:
             raise ValueError(str(err)) from None
     out = _bag.convert_depth_fields([(t, fields)], frames, water_density, atmospheric_pressure)
+    if out["implausible"][0]:
+        value = "" if fields["pressure"] is None else f" (fluid_pressure {fields['pressure']:.6g} Pa)"
+        raise ImplausibleDepth(f"depth {out['depth'][0]:.6g} m{value} is impossible: deeper than "
+                               f"{_bag.DEPTH_MAX_M:g} m or more than {_bag.DEPTH_MAX_ABOVE_SURFACE_M:g} m "
+                               "above the surface")
     if not out["keep"][0]:
         return None
     return DepthSample(float(out["t"][0]), float(out["depth"][0]), float(out["var"][0]))

@@ -68,6 +68,13 @@ from .msg_classes import class_from_connection, dvl_class, tf_message_class
 from .params import DVL_TYPE_AUTO, NODE_PARAMETERS, NodeSettings
 
 OK, WARN, ERROR = DiagnosticStatus.OK, DiagnosticStatus.WARN, DiagnosticStatus.ERROR
+#: s: a DVL sample stamped further ahead of both the latest IMU stamp and the ROS time is
+#: refused (counted, dvl_ahead_refused; DVL input WARN): it would wait for a heading for good.
+DVL_MAX_AHEAD_S = 10.0
+#: m: an initial pose (~initial_pose_topic) farther than this from the odom origin in x or y (a
+#: UTM northing is below 1e7 m) or a z beyond INITIAL_POSE_MAX_Z_M is refused.
+INITIAL_POSE_MAX_XY_M = 1e7
+INITIAL_POSE_MAX_Z_M = 11000.0
 #: Seconds between repeats of one log warning (stalled sensor, bad messages).
 LOG_THROTTLE_S = 10.0
 #: Under use_sim_time, a sensor's header stamp more than this (s) older than that sensor's
@@ -130,8 +137,9 @@ class GridnavNode:
         self.counters = {"outputs_published": 0, "outputs_revised": 0, "zero_stamps": 0,
                          "imu_no_orientation": 0, "dvl_wrong_type": 0, "input_wrong_type": 0,
                          "bad_messages": 0, "estimator_resets": 0, "fixes_no_fix_skipped": 0,
-                         "fixes_nonfinite_skipped": 0, "fixes_default_cov": 0, "depth_nonfinite_skipped": 0,
-                         "initial_poses": 0, "initial_poses_rejected": 0}
+                         "fixes_nonfinite_skipped": 0, "fixes_invalid_skipped": 0, "fixes_convert_failed": 0,
+                         "fixes_default_cov": 0, "depth_nonfinite_skipped": 0, "depth_implausible_skipped": 0,
+                         "initial_poses": 0, "initial_poses_rejected": 0, "dvl_ahead_refused": 0}
         self._reported: Dict[str, int] = {}
         self._log_times: Dict[str, float] = {}
         self.dvl_monitor = SensorMonitor("DVL", settings.dvl_topic, settings.sensor_timeout)
@@ -143,6 +151,7 @@ class GridnavNode:
                               if settings.depth_topic else None)
         self._datum = settings.datum or None
         self._last_fix: Dict[str, tuple] = {}  # topic -> (stamp, grid, ekf, fusion decisions)
+        self._last_fix_problem = ""  # why the latest skipped or unconvertible fix was refused
         self._last_published_t: Optional[float] = None
         self._started: Optional[float] = None
         # ROS time since which DVL samples have waited for heading with no output (None: none
@@ -213,6 +222,15 @@ class GridnavNode:
         self._dvl_type_seen = type_name
         self._on_dvl(msg, type_name)
 
+    def _dvl_ahead(self, t: float, now: float) -> Optional[float]:
+        """How far (s) a DVL stamp t lies ahead of the latest IMU stamp and of the ROS time now
+        where that is more than DVL_MAX_AHEAD_S, else None (lock held; with neither known, None)."""
+        refs = [r for r in (self.imu_monitor.last_stamp, now if now > 0 else None) if r is not None]
+        if not refs or not math.isfinite(t):
+            return None
+        ahead = t - max(refs)
+        return ahead if ahead > DVL_MAX_AHEAD_S else None
+
     def _arrived(self, monitor: SensorMonitor, t: float, now: float, fell_back: bool) -> None:
         """A message of monitor's topic stamped t arrived at ROS time now (lock held): a new
         playback resets first; zero stamps are counted; the monitor notes it."""
@@ -262,17 +280,24 @@ class GridnavNode:
                 conv = inputs.convert_fix(msg, type_name, t, topic, s.frames, s.fix_std, self._datum)
             except (ValueError, AttributeError) as err:
                 self.counters["bad_messages"] += 1
+                self.counters["fixes_convert_failed"] += 1
+                self._last_fix_problem = f"{topic}: cannot convert: {err}"
                 self._log_throttled(f"{topic}_convert", rospy.logerr,
                                     f"cannot convert a {type_name} message on {topic}: {err}")
                 return
             if self._datum is None and conv.datum is not None:
                 self._datum = conv.datum
-                rospy.loginfo("%s: NavSatFix datum (the first fix on %s): lat %.8f deg, lon %.8f deg, alt %.3f m",
-                              self.name, topic, *conv.datum)
+                rospy.loginfo("%s: NavSatFix datum (the first valid fix on %s): lat %.8f deg, lon %.8f deg, "
+                              "alt %.3f m", self.name, topic, *conv.datum)
             self._arrived(self.fix_monitors[topic], t, now_s, fell_back)
             if conv.fix is None:
-                key = "fixes_no_fix_skipped" if conv.skipped == "no_fix" else "fixes_nonfinite_skipped"
+                key = {"no_fix": "fixes_no_fix_skipped", "invalid": "fixes_invalid_skipped"}.get(
+                    conv.skipped, "fixes_nonfinite_skipped")
                 self.counters[key] += 1
+                if conv.skipped != "no_fix":
+                    self._last_fix_problem = f"{topic}: {conv.reason}"
+                    self._log_throttled(f"{topic}_invalid", rospy.logwarn,
+                                        f"{self.name}: a {type_name} message on {topic} skipped: {conv.reason}")
                 return
             self.counters["fixes_default_cov"] += int(conv.default_cov)
             self.estimator.add_fix(conv.fix)
@@ -288,6 +313,12 @@ class GridnavNode:
         s = self.settings
         try:
             sample = inputs.convert_depth(msg, type_name, t, s.frames, s.water_density, s.atmospheric_pressure)
+        except inputs.ImplausibleDepth as err:
+            with self._lock:
+                self._arrived(self.depth_monitor, t, now_s, fell_back)
+                self.counters["depth_implausible_skipped"] += 1
+            self._log_throttled("depth_implausible", rospy.logwarn, f"{self.name}: {topic}: skipped: {err}")
+            return
         except (ValueError, AttributeError) as err:
             self._count("bad_messages")
             self._log_throttled("depth_convert", rospy.logerr,
@@ -312,13 +343,24 @@ class GridnavNode:
                        "(the node has no tf listener)")
         elif not all(math.isfinite(v) for v in (p.x, p.y, p.z)):
             problem = f"its position ({p.x}, {p.y}, {p.z}) is not finite"
+        elif max(abs(p.x), abs(p.y)) > INITIAL_POSE_MAX_XY_M or abs(p.z) > INITIAL_POSE_MAX_Z_M:
+            problem = (f"its position ({p.x:g}, {p.y:g}, {p.z:g}) m lies beyond the bounds |x|, |y| <= "
+                       f"{INITIAL_POSE_MAX_XY_M:g} m, |z| <= {INITIAL_POSE_MAX_Z_M:g} m")
+        elif len(cov) != 36 or not all(math.isfinite(c) and c >= 0.0 for c in (cov[0], cov[7])):
+            problem = (f"its x, y variances ({cov[0] if cov else 'none'}, {cov[7] if len(cov) > 7 else 'none'}) "
+                       "are not finite numbers >= 0 (0: the position is exact)")
+        config = None
+        if problem is None:
+            try:
+                config = dataclasses.replace(self.settings.estimator, initial_position=(float(p.x), float(p.y)),
+                                             initial_position_std=math.sqrt(max(cov[0], cov[7])),
+                                             initial_z=float(p.z))
+            except ValueError as err:  # the estimator's own ranges (initial_position_std, ...)
+                problem = str(err)
         if problem is not None:
             self._count("initial_poses_rejected")
             rospy.logerr("%s: initial pose on %s ignored: %s", self.name, self.settings.initial_pose_topic, problem)
             return
-        var = max(cov[0], cov[7]) if len(cov) == 36 and math.isfinite(cov[0]) and math.isfinite(cov[7]) else 0.0
-        config = dataclasses.replace(self.settings.estimator, initial_position=(float(p.x), float(p.y)),
-                                     initial_position_std=math.sqrt(max(var, 0.0)), initial_z=float(p.z))
         with self._lock:
             self.counters["initial_poses"] += 1
             self._reset_locked(f"initial pose ({p.x:.3f}, {p.y:.3f}, {p.z:.3f}) m, std "
@@ -337,6 +379,14 @@ class GridnavNode:
                                 f"cannot convert a {type_name} message on {self.settings.dvl_topic}: {err}")
             return
         with self._lock:
+            ahead = self._dvl_ahead(t, now_s)
+            if ahead is not None:
+                self.counters["dvl_ahead_refused"] += 1
+                self._log_throttled("dvl_ahead", rospy.logwarn,
+                                    f"{self.name}: a DVL sample on {self.settings.dvl_topic} stamped {t:.3f} s, "
+                                    f"{ahead:.3g} s ahead of the IMU stamps and the ROS time (more than "
+                                    f"{DVL_MAX_AHEAD_S:g} s), refused: it would wait for a heading for good")
+                return
             self._arrived(self.dvl_monitor, t, now_s, fell_back)
             self.estimator.add_dvl(sample)
             self._publish(self.estimator.poll(), now_s)
@@ -499,6 +549,7 @@ class GridnavNode:
                     snap["sensors"][monitor.role] = (monitor, level, text, monitor.count, monitor.last_stamp)
             snap["fixes"] = {topic: (m.count, m.last_stamp, self._last_fix.get(topic))
                              for topic, m in self.fix_monitors.items()}
+            snap["fix_problem"] = self._last_fix_problem
             snap["estimator"] = self._estimator_status(snap)
         return snap
 
@@ -509,6 +560,26 @@ class GridnavNode:
             snap = self._diag_snapshot = self._diagnostic_snapshot()
         monitor, level, text, count, last_stamp = snap["sensors"][role]
         stats, counters = snap["stats"], snap["counters"]
+        if role == "DVL":
+            refused = counters["dvl_ahead_refused"] - self._reported.get("dvl:ahead", 0)
+            self._reported["dvl:ahead"] = counters["dvl_ahead_refused"]
+            if refused > 0:
+                level = max(level, WARN)
+                text = f"{text}; since the last report: dvl_ahead_refused +{refused}"
+        if role == "depth":
+            # Samples refused (impossible at conversion, non-finite, outside the depth gate)
+            # since the last report make the status WARN.
+            keys = {"depth_implausible_skipped": counters["depth_implausible_skipped"],
+                    "depth_nonfinite_skipped": counters["depth_nonfinite_skipped"],
+                    "depth_rejected": stats["depth_rejected"], "depth_gated": stats["depth_gated"],
+                    "depth_recoveries": stats["depth_recoveries"]}
+            new = {k: v - self._reported.get("depth:" + k, 0) for k, v in keys.items()
+                   if v > self._reported.get("depth:" + k, 0)}
+            self._reported.update({"depth:" + k: v for k, v in keys.items()})
+            if new:
+                level = max(level, WARN)
+                refused = "since the last report: " + ", ".join(f"{k} +{v}" for k, v in sorted(new.items()))
+                text = f"{text}; {refused}"
         if level != OK:
             self._log_throttled(f"sensor_{role}", rospy.logwarn, f"{self.name}: {role} {text}")
         stat.hardware_id = monitor.topic
@@ -521,26 +592,36 @@ class GridnavNode:
             stat.add("type", self._dvl_type_seen or "auto (nothing received yet)")
             stat.add("invalid_samples", stats["dvl_invalid"])
             stat.add("wrong_type_messages", counters["dvl_wrong_type"])
+            stat.add("ahead_refused", counters["dvl_ahead_refused"])
         elif role == "IMU":
             stat.add("no_orientation_messages", counters["imu_no_orientation"])
         else:
             stat.add("depth_received", stats["depth_received"])
             stat.add("nonfinite_skipped", counters["depth_nonfinite_skipped"])
+            stat.add("implausible_skipped", counters["depth_implausible_skipped"])
+            stat.add("gated", stats["depth_gated"])
+            stat.add("gate_recoveries", stats["depth_recoveries"])
         return stat
 
     def _fill_fix_status(self, stat):
         """diagnostic_updater task "fix input": every fix topic's count and latest decisions.
 
         OK while fixes come or are awaited (fixes are sporadic: nothing is reported stalled);
-        WARN when an estimator rejected fixes since the last report."""
+        WARN when an estimator rejected fixes, or fix messages were skipped as invalid (an
+        impossible NavSatFix, a non-finite position) or could not be converted, since the last
+        report."""
         snap = self._diag_snapshot
         if snap is None:
             snap = self._diag_snapshot = self._diagnostic_snapshot()
-        stats = snap["stats"]
+        stats, counters = snap["stats"], snap["counters"]
         keys = [f"{e}_fixes_{d}" for e in ("grid", "ekf", "fusion") for d in ("accepted", "rejected")]
         rejected = {k: stats[k] - self._reported.get("fix:" + k, 0) for k in keys
                     if k.endswith("rejected") and stats[k] > self._reported.get("fix:" + k, 0)}
         self._reported.update({"fix:" + k: stats[k] for k in keys})
+        skip_keys = ("fixes_invalid_skipped", "fixes_nonfinite_skipped", "fixes_convert_failed")
+        rejected.update({k: counters[k] - self._reported.get("fix:" + k, 0) for k in skip_keys
+                         if counters[k] > self._reported.get("fix:" + k, 0)})
+        self._reported.update({"fix:" + k: counters[k] for k in skip_keys})
         if rejected:
             level = WARN
             text = "since the last report: " + ", ".join(f"{k} +{v}" for k, v in sorted(rejected.items()))
@@ -557,8 +638,10 @@ class GridnavNode:
         for key in ("fixes_received", "fixes_invalid", "fixes_late", "fixes_too_old", "reruns", *keys,
                     "grid_recoveries", "ekf_recoveries", "fusion_recoveries"):
             stat.add(key, stats[key])
-        for key in ("fixes_no_fix_skipped", "fixes_nonfinite_skipped", "fixes_default_cov"):
-            stat.add(key, snap["counters"][key])
+        for key in ("fixes_no_fix_skipped", "fixes_nonfinite_skipped", "fixes_invalid_skipped",
+                    "fixes_convert_failed", "fixes_default_cov"):
+            stat.add(key, counters[key])
+        stat.add("last_problem", snap.get("fix_problem") or "none")
         datum = self._datum
         stat.add("datum", "none yet" if datum is None else f"{datum[0]:.8f}, {datum[1]:.8f}, {datum[2]:.3f}")
         return stat
