@@ -126,3 +126,14 @@ def test_depth_gate_refuses_a_glitch_and_recovers_from_a_step():
 def test_depth_gate_parameters_are_checked(name, value):
     with pytest.raises(ValueError, match=name):
         EstimatorConfig(**{name: value})
+
+
+def test_an_impossible_navsatfix_reference_is_dropped_not_fatal(tmp_path):
+    entries = base_entries() + [("/gps/fix", navsat(T0 + 0.2, 95.0, LON0), None),      # first: impossible
+                                ("/gps/fix", navsat(T0 + 0.3, LAT0, 1e6), None),
+                                ("/gps/fix", navsat(T0 + 0.5, LAT0, LON0), None),
+                                ("/gps/fix", navsat(T0 + 1.0, LAT0 + 1e-4, LON0), None)]
+    log = read_bag(write_raw_bag(tmp_path / "ref.bag", entries), truth_topic="/gps/fix")
+    assert log.report["truth_dropped_invalid"] == 2 and len(log.truth) == 2
+    assert log.report["truth_origin_lat_lon_alt"] == [LAT0, LON0, 0.0]
+    assert log.truth.xy[1, 1] == pytest.approx(11.12, abs=0.01)

@@ -961,6 +961,14 @@ def _convert_truth(raw, frames: fr.FrameConfig, report: dict, t_record=None,
     fields = [r[1] for r in raw]
     fix = np.array([f["fix"] for f in fields], dtype=bool)
     report["truth_dropped_no_fix"] = int(np.count_nonzero(~fix))
+    if k and fields[0]["latlonalt"] is not None:  # a NavSatFix reference: judged as fixes are
+        invalid = np.array([bool(f["fix"]) and bool(navsat_problem({"status": None, "latlonalt": f["latlonalt"]}))
+                            for f in fields], dtype=bool)
+        if np.any(invalid):
+            report["truth_dropped_invalid"] = int(np.count_nonzero(invalid))
+            report["notes"].append(f"reference: {report['truth_dropped_invalid']} NavSatFix messages with an "
+                                   "impossible latitude, longitude or altitude were dropped")
+            fix &= ~invalid
     xy = np.full((k, 2), np.nan)
     yaw = np.full(k, np.nan)
     v_body = np.full((k, 2), np.nan)
