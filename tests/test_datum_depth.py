@@ -11,7 +11,8 @@ from gridnav.io.bag import (DEPTH_MAX_ABOVE_SURFACE_M, DEPTH_MAX_M, convert_dept
 from gridnav.io.frames import FrameConfig
 from gridnav.io.geodesy import geodetic_to_local_enu
 from gridnav.pipeline import EstimatorConfig, StreamingEstimator
-from test_fixes_io import T0, base_entries, float64, fluid_pressure, navsat, write_raw_bag
+from gridnav.io import load_log
+from test_fixes_io import T0, base_entries, csv_run, float64, fluid_pressure, navsat, write_raw_bag
 
 LAT0, LON0 = 47.6062, -122.349
 
@@ -137,3 +138,11 @@ def test_an_impossible_navsatfix_reference_is_dropped_not_fatal(tmp_path):
     assert log.report["truth_dropped_invalid"] == 2 and len(log.truth) == 2
     assert log.report["truth_origin_lat_lon_alt"] == [LAT0, LON0, 0.0]
     assert log.truth.xy[1, 1] == pytest.approx(11.12, abs=0.01)
+
+
+def test_csv_rows_of_impossible_depth_are_skipped_with_a_warning(tmp_path):
+    dvl = csv_run(tmp_path, depth="time,depth\n10.0,1.0\n10.5,-1000\n11.0,1.2\n11.5,50000\n12.0,1.4\n")
+    log = load_log(dvl)
+    np.testing.assert_allclose(log.depth.depth, [1.0, 1.2, 1.4])
+    assert log.report["depth_implausible_skipped"] == 2
+    assert any("2 rows with an impossible depth" in w and "-1000 m at 10.500 s" in w for w in log.report["warnings"])

@@ -86,6 +86,9 @@ _LENGTH_UNITS = {"m": 1.0, "cm": 1e-2, "mm": 1e-3}
 _DEPTH_POSITIVE = ("down", "up")
 #: Deeper than the deepest ocean (Challenger Deep, about 10.9 km): another unit.
 MAX_PLAUSIBLE_DEPTH_M = 11000.0
+#: m: a depth row more than this above the surface (or deeper than MAX_PLAUSIBLE_DEPTH_M) cannot
+#: be real: skipped with a warning (gridnav.io.bag.DEPTH_MAX_ABOVE_SURFACE_M, the same bound).
+MAX_DEPTH_ABOVE_SURFACE_M = 50.0
 #: Default fix std (m) of a fix file without a std column (as --fix-std for bags).
 DEFAULT_FIX_STD_M = 2.0
 #: A time column whose median interval means more samples per second than this is refused
@@ -618,6 +621,7 @@ def read_csv_log(dvl_csv, heading_csv, mapping: Union[str, Path, CsvMapping, Non
         report["depth_source"] = (f"column {mapping.depth_column!r} ({mapping.depth_unit}, positive "
                                   f"{mapping.depth_positive})")
         skipped = depth.pop("skipped")
+        report["depth_implausible_skipped"] = depth.pop("implausible")
         if skipped:
             report["notes"].append(f"{skipped} depth rows had a non-finite depth and were skipped")
     report["warnings"] = [w for tab in tables for w in tab.warnings]
@@ -745,9 +749,18 @@ def _depth_arrays(table: _Table, mapping: CsvMapping) -> dict:
             table.warnings.append(f"{where}: the median depth is {median:.3g} m, above the surface (depth is "
                                   "positive down here): if the column is z up, set positive = \"up\" in the "
                                   "mapping's [depth] section")
+    finite = keep.copy()
+    with np.errstate(invalid="ignore"):
+        implausible = finite & ((depth > MAX_PLAUSIBLE_DEPTH_M) | (depth < -MAX_DEPTH_ABOVE_SURFACE_M))
+    if np.any(implausible):
+        first = int(np.flatnonzero(implausible)[0])
+        table.warnings.append(f"{where}: {int(np.count_nonzero(implausible))} rows with an impossible depth (deeper "
+                              f"than {MAX_PLAUSIBLE_DEPTH_M:g} m or more than {MAX_DEPTH_ABOVE_SURFACE_M:g} m above "
+                              f"the surface) were skipped; the first: {depth[first]:.6g} m at {t[first]:.3f} s")
+        keep &= ~implausible
     var = np.full(t.size, mapping.depth_std ** 2 if mapping.depth_std > 0 else np.nan)
-    return {"t": t[keep], "depth": depth[keep], "var": var[keep], "skipped": int(np.count_nonzero(~keep)),
-            **table.where(keep)}
+    return {"t": t[keep], "depth": depth[keep], "var": var[keep], "skipped": int(np.count_nonzero(~finite)),
+            "implausible": int(np.count_nonzero(implausible)), **table.where(keep)}
 
 
 def mapping_to_toml(mapping: CsvMapping) -> str:
