@@ -76,10 +76,15 @@ def test_impossible_depth_is_refused_at_conversion_and_reported(tmp_path):
            (2.0, {"pressure": None, "depth": -1000.0, "position": None}),
            (3.0, {"pressure": None, "depth": DEPTH_MAX_M + 1.0, "position": None}),
            (4.0, {"pressure": None, "depth": -DEPTH_MAX_ABOVE_SURFACE_M + 1.0, "position": None}),
-           (5.0, {"pressure": None, "depth": float("nan"), "position": None})]
+           (5.0, {"pressure": None, "depth": float("nan"), "position": None}),
+           (6.0, {"pressure": 0.0, "pressure_var": 0.0, "depth": None, "position": None}),      # vacuum
+           (7.0, {"pressure": 0.3 * 101325.0, "pressure_var": 0.0, "depth": None, "position": None})]
     conv = convert_depth_fields(raw, FrameConfig())
-    np.testing.assert_array_equal(conv["implausible"], [True, False, True, True, False, False])
-    np.testing.assert_array_equal(conv["keep"], [False, True, False, False, True, False])
+    np.testing.assert_array_equal(conv["implausible"], [True, False, True, True, False, False, True, False])
+    np.testing.assert_array_equal(conv["keep"], [False, True, False, False, True, False, False, True])
+    gauge = convert_depth_fields([(0.0, {"pressure": p, "pressure_var": 0.0, "depth": None, "position": None})
+                                  for p in (-2e5, -5e4, 0.0, 5e4)], FrameConfig(), atmospheric_pressure=0.0)
+    np.testing.assert_array_equal(gauge["keep"], [False, True, True, True])
     entries = base_entries() + [("/depth", float64(v), T0 + 0.5 + 0.1 * i)
                                 for i, v in enumerate([2.0, 2.0, -1000.0, 2.0, 2.0])]
     entries += [("/bar30", fluid_pressure(T0 + 0.5 + 0.1 * i, p), None)

@@ -686,7 +686,8 @@ def read_bag(path, dvl_topic: Optional[str] = None, imu_topic: Optional[str] = N
                     else f" (fluid_pressure {raw['depth'][first][1]['pressure']:.6g} Pa)")
             report.setdefault("warnings", []).append(
                 f"depth topic {topic}: {report['depth_implausible_skipped']} messages with an impossible depth "
-                f"(deeper than {DEPTH_MAX_M:g} m or more than {DEPTH_MAX_ABOVE_SURFACE_M:g} m above the surface) "
+                f"(deeper than {DEPTH_MAX_M:g} m or more than {DEPTH_MAX_ABOVE_SURFACE_M:g} m above the surface, "
+                "or a pressure below a quarter of an atmosphere) "
                 f"were skipped; the first: {conv['depth'][first]:.6g} m at {conv['t'][first]:.3f} s{what}")
         t_rec = np.asarray(received["depth"], dtype=float)
         depth = {"t": conv["t"][keep], "depth": conv["depth"][keep], "var": conv["var"][keep],
@@ -926,8 +927,9 @@ def convert_depth_fields(raw, frames: fr.FrameConfig, water_density: float = WAT
     """Depth messages [(t, rosmsg.depth_fields(msg, type)), ...] -> {"t" (k,) s, "depth" (k,) m
     positive down, "var" (k,) m^2 (NaN: unknown, the estimator's default_depth_std), "keep"
     (k,) bool (finite and plausible), "implausible" (k,) bool (finite, but deeper than
-    DEPTH_MAX_M or more than DEPTH_MAX_ABOVE_SURFACE_M above the surface: skipped)}. Shared by
-    read_bag and the ROS node.
+    DEPTH_MAX_M or more than DEPTH_MAX_ABOVE_SURFACE_M above the surface, or a FluidPressure
+    below a quarter of atmospheric_pressure (gauge, atmospheric_pressure 0: below -101325 Pa):
+    skipped)}. Shared by read_bag and the ROS node.
 
     FluidPressure: depth = (p - atmospheric_pressure) / (water_density g), variance likewise
     (:mod:`gridnav.io.pressure`). Float64: the depth itself. Poses: the position in
@@ -937,9 +939,14 @@ def convert_depth_fields(raw, frames: fr.FrameConfig, water_density: float = WAT
     t = np.empty(k)
     depth = np.full(k, np.nan)
     var = np.full(k, np.nan)
+    low_pressure = np.zeros(k, dtype=bool)
+    # An absolute pressure below a quarter of the atmosphere's (the air at 10 km) or a gauge
+    # pressure below minus one atmosphere cannot come from a sensor in water or at its surface.
+    p_min = 0.25 * atmospheric_pressure if atmospheric_pressure > 0 else -ATMOSPHERIC_PA
     for i, (ti, f) in enumerate(raw):
         t[i] = ti
         if f["pressure"] is not None:
+            low_pressure[i] = bool(f["pressure"] < p_min)
             depth[i] = pressure_to_depth(f["pressure"], water_density, atmospheric_pressure)
             var[i] = pressure_variance_to_depth(f["pressure_var"], water_density)
         elif f["depth"] is not None:
@@ -950,7 +957,7 @@ def convert_depth_fields(raw, frames: fr.FrameConfig, water_density: float = WAT
     var = np.where(np.isfinite(var) & (var > 0), var, np.nan)
     finite = np.isfinite(depth)
     with np.errstate(invalid="ignore"):
-        implausible = finite & ((depth > DEPTH_MAX_M) | (depth < -DEPTH_MAX_ABOVE_SURFACE_M))
+        implausible = finite & ((depth > DEPTH_MAX_M) | (depth < -DEPTH_MAX_ABOVE_SURFACE_M) | low_pressure)
     return {"t": t, "depth": depth, "var": var, "keep": finite & ~implausible, "implausible": implausible}
 
 

@@ -109,7 +109,7 @@ def convert_depth(msg, msgtype: str, t: float, frames: FrameConfig, water_densit
         value = "" if fields["pressure"] is None else f" (fluid_pressure {fields['pressure']:.6g} Pa)"
         raise ImplausibleDepth(f"depth {out['depth'][0]:.6g} m{value} is impossible: deeper than "
                                f"{_bag.DEPTH_MAX_M:g} m or more than {_bag.DEPTH_MAX_ABOVE_SURFACE_M:g} m "
-                               "above the surface")
+                               "above the surface, or a pressure below a quarter of an atmosphere")
     if not out["keep"][0]:
         return None
     return DepthSample(float(out["t"][0]), float(out["depth"][0]), float(out["var"][0]))
