@@ -1,5 +1,6 @@
 """Issue 15, items 3 and 7: a NavSatFix is validated on its own and only a valid one becomes the
 datum; depth is refused where it cannot be real and passes an innovation gate in the estimator."""
+import json
 import math
 
 import numpy as np
@@ -151,3 +152,15 @@ def test_csv_rows_of_impossible_depth_are_skipped_with_a_warning(tmp_path):
     np.testing.assert_allclose(log.depth.depth, [1.0, 1.2, 1.4])
     assert log.report["depth_implausible_skipped"] == 2
     assert any("2 rows with an impossible depth" in w and "-1000 m at 10.500 s" in w for w in log.report["warnings"])
+
+
+def test_replay_strict_exits_3_on_an_impossible_depth_and_reports_invalid_fixes(tmp_path):
+    from gridnav import cli
+    entries = base_entries() + [("/depth", float64(v), T0 + 0.5 + 0.1 * i) for i, v in enumerate([2.0, -1000.0, 2.0])]
+    entries += [("/gps/fix", navsat(T0 + 0.2, LAT0, 1e6), None), ("/gps/fix", navsat(T0 + 1.0, LAT0, LON0), None)]
+    bag = write_raw_bag(tmp_path / "in.bag", entries)
+    common = ["--depth-topic", "/depth", "--fix-topic", "/gps/fix", "-q", "--param", "settle_steps=50"]
+    assert cli.main(["replay", str(bag), "-o", str(tmp_path / "a")] + common) == 0
+    assert cli.main(["replay", str(bag), "-o", str(tmp_path / "b"), "--strict"] + common) == 3
+    text = json.dumps(json.loads((tmp_path / "a" / "summary.json").read_text()))
+    assert "1 messages with an impossible depth" in text and "1 invalid NavSatFix messages were skipped" in text
