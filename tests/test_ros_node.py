@@ -282,6 +282,21 @@ def test_zero_stamp_falls_back_to_receive_time_and_receive_time_mode():
     assert inputs.sample_time(stamp, 9_000_000_000, True) == (9.0, False)
 
 
+def test_two_frame_ids_on_one_sensor_topic_are_a_warn_naming_both():
+    from gridnav_ros.node import OK, WARN, SensorMonitor
+    monitor = SensorMonitor("IMU", "/imu/data", timeout=5.0)
+    for k in range(10):
+        monitor.received(100.0 + 0.01 * k, 50.0 + 0.01 * k, "imu_link")
+    assert monitor.assess(100.1, 99.0)[0] == OK
+    monitor.received(100.1, 50.1, "/imu2_link")
+    level, text = monitor.assess(100.1, 99.0)
+    assert level == WARN
+    assert "2 sources on /imu/data" in text and "'imu_link' (10 messages), 'imu2_link' (1 messages)" in text
+    monitor.reset()
+    monitor.received(101.0, 51.0, "imu2_link")
+    assert monitor.assess(101.0, 99.0)[0] == OK
+
+
 def _output(valid=True, dvl_cov=None, **extra):
     return EstimateOutput(
         t=T0 + 1.5, valid=valid, heading=math.pi / 2, v_body=np.array([0.3, -0.1, 0.02]),
@@ -638,9 +653,10 @@ def _check_diagnostics_layout(records: list, node: str, dvl_topic: str) -> None:
         assert [st["name"] for st in statuses] == [f"{node}: DVL input", f"{node}: IMU input", f"{node}: estimator"]
         assert [st["hardware_id"] for st in statuses] == [dvl_topic, "/imu/data", f"/{node}"]
         assert [kv["key"] for kv in statuses[0]["values"]] == [
-            "topic", "messages", "last_stamp_s", "timeout_s", "type", "invalid_samples", "wrong_type_messages"]
+            "topic", "messages", "last_stamp_s", "timeout_s", "frame_ids", "type", "invalid_samples",
+            "wrong_type_messages"]
         assert [kv["key"] for kv in statuses[1]["values"]] == [
-            "topic", "messages", "last_stamp_s", "timeout_s", "no_orientation_messages"]
+            "topic", "messages", "last_stamp_s", "timeout_s", "frame_ids", "no_orientation_messages"]
         keys = [kv["key"] for kv in statuses[2]["values"]]
         assert {"dvl_received", "dvl_no_heading", "dvl_pending", "outputs_published"} <= set(keys)
         assert all(st["level"] in (0, 1, 2) for st in statuses)

@@ -208,11 +208,18 @@ def _load(args, path: Path, config, frames, mapping, fix_options=None):
     fix_options = {k: v for k, v in (fix_options or {}).items() if k != "fix_period"}
     if is_bag(path):  # ROS 1 or ROS 2
         return load_log(path, dvl_topic=args.dvl_topic, imu_topic=args.imu_topic, truth_topic=args.truth_topic,
-                        frames=frames, use_receive_time=args.receive_time,
+                        frames=frames, use_receive_time=args.receive_time, dvl_frame_id=args.dvl_frame_id,
+                        imu_frame_id=args.imu_frame_id,
                         dvl_default_std=config.default_dvl_std,
                         progress=bag_progress(ProgressBar(f"read {path.name}", not args.quiet)), **fix_options)
     if args.receive_time:
         raise ValueError("--receive-time applies to bags only; CSV logs carry one time column per file")
+    frame_options = [o for o, v in (("--dvl-frame-id", args.dvl_frame_id), ("--imu-frame-id", args.imu_frame_id))
+                     if v is not None]
+    if frame_options:
+        raise ValueError(f"{', '.join(frame_options)} appl{'ies' if len(frame_options) == 1 else 'y'} to bags only "
+                         "(a CSV file names its rows' sensor in a column: set source_column and source in the "
+                         "mapping's [dvl] / [heading] section)")
     given = [option for key, option in _BAG_ONLY.items() if key in fix_options]
     if given:
         raise ValueError(f"{', '.join(given)} appl{'ies' if len(given) == 1 else 'y'} to bags only; a CSV log's "
@@ -222,6 +229,15 @@ def _load(args, path: Path, config, frames, mapping, fix_options=None):
     if args.run:
         options["run"] = args.run
     return load_log(path, **options)
+
+
+def _check_dvl_speeds(log, config) -> None:
+    """Too many DVL samples over max_speed_mps: ValueError (most of them) or a reader warning."""
+    from .io.velocity_units import speed_limit_findings
+    error, warnings = speed_limit_findings(log.dvl.v_body, log.dvl.valid, config.max_speed_mps, log.name)
+    if error is not None:
+        raise ValueError(error)
+    log.report.setdefault("warnings", []).extend(warnings)
 
 
 #: Exit statuses of ``gridnav replay`` (see README, "Robustness").
@@ -302,6 +318,7 @@ def cmd_replay(args) -> int:
                 try:
                     log = _load(args, record.path, config, frames, mapping, fix_options)
                     log.name = record.name
+                    _check_dvl_speeds(log, config)
                     record.warnings = [str(w) for w in log.report.get("warnings", [])]
                     for w in record.warnings:
                         _warn("replay", f"{record.input}: {w}")
@@ -582,6 +599,10 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--dvl-topic", default=None)
     p.add_argument("--imu-topic", default=None)
     p.add_argument("--truth-topic", default=None, help='reference topic ("" for none)')
+    p.add_argument("--dvl-frame-id", default=None, metavar="ID",
+                   help="bags: read only the DVL messages with this header.frame_id (two DVLs on one topic)")
+    p.add_argument("--imu-frame-id", default=None, metavar="ID",
+                   help="bags: read only the IMU messages with this header.frame_id (two IMUs on one topic)")
     p.add_argument("--world", choices=["enu", "ned"], default=None,
                    help="world frame of IMU orientations (bags: default enu; CSV: overrides the mapping)")
     p.add_argument("--body", choices=["flu", "frd"], default=None,
@@ -654,6 +675,10 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--dvl-topic", default=None)
     p.add_argument("--imu-topic", default=None)
     p.add_argument("--truth-topic", default=None, help='reference topic ("" for none)')
+    p.add_argument("--dvl-frame-id", default=None, metavar="ID",
+                   help="bags: read only the DVL messages with this header.frame_id (two DVLs on one topic)")
+    p.add_argument("--imu-frame-id", default=None, metavar="ID",
+                   help="bags: read only the IMU messages with this header.frame_id (two IMUs on one topic)")
     p.add_argument("--world", choices=["enu", "ned"], default=None)
     p.add_argument("--body", choices=["flu", "frd"], default=None)
     p.add_argument("--dvl-mounting", default=None)

@@ -386,11 +386,16 @@ def run_log(log: SensorLog, config: Optional[EstimatorConfig] = None, n_snapshot
     sample through add_imu / add_depth / add_fix / add_dvl in that order (fixes at their
     measurement time: what a live run with delayed fixes gives once it has re-run them).
     n_snapshots activity snapshots are taken at evenly spaced DVL stamps.  progress(fraction) is
-    called between pieces of the replay."""
+    called between pieces of the replay.  ValueError where more than half of the valid DVL
+    samples exceed ``max_speed_mps`` (:func:`gridnav.io.velocity_units.speed_limit_findings`)."""
     est = StreamingEstimator(config)
     imu, dvl, fixes, depth = log.imu, log.dvl, log.fixes, log.depth
     if len(dvl) == 0:
         raise ValueError(f"log {log.name!r} has no DVL samples")
+    from .io.velocity_units import speed_limit_findings  # (gridnav.io imports rosbags)
+    error, _ = speed_limit_findings(dvl.v_body, dvl.valid, est.config.max_speed_mps, log.name)
+    if error is not None:  # most samples over the limit: a (nearly) still track, never silently
+        raise ValueError(error)
     if len(imu) == 0:
         raise ValueError(f"log {log.name!r} has no heading samples")
     fix_t = fixes.t if fixes is not None else np.zeros(0)

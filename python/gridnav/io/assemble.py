@@ -12,6 +12,9 @@ ENU, then call :func:`assemble_log`, so both report the same keys in ``SensorLog
 - ``dvl_invalid``: samples kept with ``valid=False`` (flagged by the DVL, or a non-finite
   velocity); the estimators skip and count them, they are never integrated.
 - ``dvl_default_cov``: samples whose covariance was unknown and set to the default std.
+  A log whose median horizontal DVL speed exceeds 10 m/s is refused naming the unit the data
+  more likely has (:func:`gridnav.io.velocity_units.check_velocity_unit`; the DVL dict may
+  carry ``"unit_hint"``, how to set the unit, for that message).
 - ``dvl_before_first_imu``, ``dvl_after_last_imu``: DVL samples outside the IMU time span,
   which have no heading. The streaming estimator (:mod:`gridnav.pipeline`) interpolates the
   heading itself between the IMU samples that bracket each DVL stamp; it drops these samples
@@ -38,6 +41,11 @@ step beyond ROW_ORDER_FORWARD_JUMP_S is a warning (a pause of the logger or a ju
 cannot tell).  Stream dicts may carry ``"source"`` (a text naming the topic or file) and
 ``"lines"`` ((n,) file line numbers) for these messages.
 
+Two sensors in one stream (:mod:`gridnav.io.sources`): DVL velocities or IMU headings that
+alternate between two disagreeing values from one sample to the next are refused (LogReadError
+naming the stream; a stream dict may carry ``"frame_ids"``, the frame ids of its messages, and
+``"source_hint"``, how to pick one sensor, for that message).
+
 The reader adds its own keys (source, format, time_source, frames, topics/files, messages).
 """
 from __future__ import annotations
@@ -49,6 +57,8 @@ import numpy as np
 from ..data import DepthSamples, DvlSamples, ImuSamples, PositionFixes, SensorLog, Trajectory
 from . import timesync
 from .errors import LogReadError
+from .sources import check_alternating
+from .velocity_units import check_velocity_unit
 
 #: How many clock jumps a message spells out (the report lists them all).
 _JUMPS_SHOWN = 3
@@ -111,6 +121,13 @@ def check_clocks(streams: dict, report: dict) -> dict:
     warnings.append(f"possible clock jump: {listing(found)}: a pause of the logger or a jump of "
                     "its clock (a CSV file has no second clock to tell); the hole is not bridged.")
     return streams
+
+
+def _where(stream: dict, name: str, report: dict) -> str:
+    """The stream's source for a message, after the log's own (a bag's path) where it lacks it."""
+    source = str(stream.get("source") or name)
+    log = str(report.get("source") or "")
+    return source if not log or log in source else f"{log}: {source}"
 
 
 def _clean(name: str, t: np.ndarray, report: dict, gap_threshold: Optional[float]):
@@ -196,12 +213,20 @@ def assemble_log(dvl: dict, imu: dict, truth: Optional[dict], name: str, report:
                              fom=np.asarray(dvl["fom"], float)[order],
                              altitude=np.asarray(dvl["altitude"], float)[order])
     report["dvl_invalid"] = int(np.count_nonzero(~valid))
+    check_velocity_unit(v, valid, _where(dvl, name, report),
+                        dvl.get("unit_hint") or "ROS messages carry m/s: check the DVL driver's unit")
     report["dvl_default_cov"] = int(np.count_nonzero(np.asarray(dvl["default_cov"], bool)[order]))
 
     order = _clean("imu", imu["t"], report, imu_gap_threshold)
     imu_samples = ImuSamples(**{k: np.asarray(imu[k], float)[order]
                                 for k in ("t", "yaw", "yaw_rate", "yaw_var", "yaw_rate_var",
                                           "roll", "pitch")})
+    for stream, kind, t, values, option in (
+            (dvl, "velocity", dvl_samples.t[valid], v[valid], "--dvl-frame-id"),
+            (imu, "yaw", imu_samples.t, imu_samples.yaw, "--imu-frame-id")):
+        check_alternating(kind, t, values, _where(stream, name, report),
+                          stream.get("source_hint") or "record each sensor on its own topic or with its own "
+                          f"header.frame_id (then pick one with {option} ID)", stream.get("frame_ids"))
 
     truth_traj = None
     if truth is not None:

@@ -50,6 +50,11 @@ and ``fixes_nonfinite_skipped`` ({topic: messages skipped}), ``fixes_default_cov
 ``depth_topic``, ``depth_source`` (what the depth was computed from) and, for FluidPressure,
 ``water_density_kg_m3`` and ``atmospheric_pressure_pa``.
 
+Two sensors on one topic (:mod:`gridnav.io.sources`): a DVL or IMU topic whose messages carry
+several ``header.frame_id`` is refused listing them, unless ``dvl_frame_id`` / ``imu_frame_id``
+picks one (the report then has ``dvl_frame_id`` and ``dvl_other_frame_ids_skipped``, likewise
+for the IMU); samples alternating between two disagreeing values are refused too.
+
 All topics of one bag are taken to share the conventions of ``frames`` (reference poses use
 ``frames.world`` for position and ``frames.body`` for their twist, without mounting).
 """
@@ -76,6 +81,7 @@ from .geodesy import ecef_to_enu_matrix, geodetic_to_ecef, geodetic_to_local_enu
 from .pressure import (ATMOSPHERIC_PA, WATER_DENSITY_KG_M3, pressure_to_depth,
                        pressure_variance_to_depth)
 from .rosbag2 import Ros2Bag, is_rosbag2, unread_type_hints
+from .sources import pick_frame_id
 
 DEFAULT_DVL_TOPICS = ("/dvl/twist", "/dvl/data")
 DEFAULT_IMU_TOPIC = "/imu/data"
@@ -463,7 +469,8 @@ def read_bag(path, dvl_topic: Optional[str] = None, imu_topic: Optional[str] = N
              fix_topics: Sequence[str] = (), depth_topic: Optional[str] = None,
              fix_std: float = DEFAULT_FIX_STD, datum=None,
              water_density: float = WATER_DENSITY_KG_M3,
-             atmospheric_pressure: float = ATMOSPHERIC_PA) -> SensorLog:
+             atmospheric_pressure: float = ATMOSPHERIC_PA,
+             dvl_frame_id: Optional[str] = None, imu_frame_id: Optional[str] = None) -> SensorLog:
     """Read a ROS 1 or ROS 2 bag into a SensorLog (body FLU / world ENU).
 
     path: the .bag file, or the ROS 2 bag (its folder, or a .db3 / .mcap file). dvl_topic,
@@ -479,6 +486,9 @@ def read_bag(path, dvl_topic: Optional[str] = None, imu_topic: Optional[str] = N
     ENU origin for NavSatFix fixes (and a NavSatFix reference), default the first fix.
     depth_topic: the depth topic (``log.depth``); water_density (kg/m^3) and
     atmospheric_pressure (Pa) convert a FluidPressure (see :mod:`gridnav.io.pressure`).
+    dvl_frame_id, imu_frame_id: read only the DVL / IMU messages with this header.frame_id
+    (two sensors on one topic, :mod:`gridnav.io.sources`); None reads every message and refuses
+    a topic whose messages carry several frame ids.
 
     Raises LogReadError for a missing file or topic, an unsupported message type, a message
     that cannot be decoded, a truncated/corrupt bag, or a pressure topic whose values are not
@@ -517,6 +527,7 @@ def read_bag(path, dvl_topic: Optional[str] = None, imu_topic: Optional[str] = N
         received: Dict[str, list] = {"dvl": [], "imu": [], "truth": [], "depth": []}  # receive times
         fix_raw: Dict[str, list] = {t: [] for t in chosen["fixes"]}
         fix_received: Dict[str, list] = {t: [] for t in chosen["fixes"]}
+        frame_ids: Dict[str, list] = {"dvl": [], "imu": []}  # header.frame_id of each message
         counts = {t: 0 for t in roles}
         zero_stamps = 0
         no_header = 0
@@ -542,6 +553,9 @@ def read_bag(path, dvl_topic: Optional[str] = None, imu_topic: Optional[str] = N
                     else:
                         raw[role].append((t_msg, _EXTRACT[role](msg, conn.msgtype)))
                         received[role].append(t_rec)
+                        if role in frame_ids:
+                            frame = msg.header.frame_id if rosmsg.has_header(msg) else ""
+                            frame_ids[role].append(str(frame).lstrip("/"))
                 counts[conn.topic] += 1
                 done += 1
                 if progress is not None and done % 1000 == 0:
@@ -560,6 +574,14 @@ def read_bag(path, dvl_topic: Optional[str] = None, imu_topic: Optional[str] = N
         if not raw[role]:
             raise LogReadError(f"{path}: topic {chosen[role]} ({role}) has no messages; read: "
                                f"{_format_counts(counts)}")
+    other_sources = {}
+    for role, wanted, option in (("dvl", dvl_frame_id, "--dvl-frame-id"), ("imu", imu_frame_id, "--imu-frame-id")):
+        keep = pick_frame_id(frame_ids[role], wanted, f"{path}: {role.upper()} topic {chosen[role]}", option)
+        if not np.all(keep):
+            other_sources[role] = int(np.count_nonzero(~keep))
+            raw[role] = [r for r, k in zip(raw[role], keep) if k]
+            received[role] = [r for r, k in zip(received[role], keep) if k]
+            frame_ids[role] = [r for r, k in zip(frame_ids[role], keep) if k]
     report = {"source": str(path), "format": bag.format,
               "time_source": "receive" if use_receive_time else "header",
               "frames": frames.describe(), "dvl_topic": chosen["dvl"],
@@ -568,6 +590,13 @@ def read_bag(path, dvl_topic: Optional[str] = None, imu_topic: Optional[str] = N
               "notes": list(bag.notes) + list(chosen["notes"]) + list(chosen["candidate_notes"])}
     if bag.storage:
         report["storage"] = bag.storage
+    for role, wanted in (("dvl", dvl_frame_id), ("imu", imu_frame_id)):
+        if wanted is not None:
+            report[f"{role}_frame_id"] = wanted
+            report[f"{role}_other_frame_ids_skipped"] = other_sources.get(role, 0)
+            if other_sources.get(role):
+                report["notes"].append(f"{role.upper()} topic {chosen[role]}: {other_sources[role]} messages "
+                                       f"with another frame id than {wanted!r} were skipped")
     if zero_stamps:
         report["notes"].append(f"{zero_stamps} messages had a zero header stamp; their "
                                "receive time was used")
@@ -575,7 +604,8 @@ def read_bag(path, dvl_topic: Optional[str] = None, imu_topic: Optional[str] = N
         report["notes"].append(f"{no_header} messages (std_msgs/Float64) have no header; their "
                                "receive time was used")
     dvl = convert_dvl_fields(raw["dvl"], frames, dvl_default_std)
-    dvl.update(t_record=np.array(received["dvl"], dtype=float), source=f"DVL topic {chosen['dvl']}")
+    dvl.update(t_record=np.array(received["dvl"], dtype=float), source=f"DVL topic {chosen['dvl']}",
+               frame_ids=frame_ids["dvl"])
     imu = convert_imu_fields(raw["imu"], frames, report, t_record=received["imu"])
     if imu is None:
         raise LogReadError(f"{path}: none of the {len(raw['imu'])} messages on {chosen['imu']} "
@@ -583,6 +613,7 @@ def read_bag(path, dvl_topic: Optional[str] = None, imu_topic: Optional[str] = N
                            f"non-unit quaternion, REP-145); read: {_format_counts(counts)}")
     if imu is not None:
         imu["source"] = f"IMU topic {chosen['imu']}"
+        imu["frame_ids"] = frame_ids["imu"]
 
     fixes = None
     if chosen["fixes"]:

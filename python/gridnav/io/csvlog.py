@@ -12,10 +12,11 @@ TOML layout (every key optional; an empty string means "no such column")::
     description = "free text"
     [frames]     world = "enu"|"ned"   body = "flu"|"frd"   dvl_mounting = "0,0,180deg"   imu_mounting = "identity"
     [dvl]        time_column  time_unit ("s"|"ms"|"us"|"ns")  velocity_columns = [x, y, z]
-                 velocity_unit ("m/s"|"cm/s"|"mm/s")  valid_column  std_columns = [x, y, z]
+                 velocity_unit ("m/s"|"cm/s"|"mm/s"|"knots")  valid_column  std_columns = [x, y, z]
                  fom_column  altitude_column  velocity_std (m/s, where the file gives none)
+                 source_column  source (the sensor whose rows are read, where a column names it)
     [heading]    time_column  time_unit  yaw_column  unit ("rad"|"deg")  roll_column  pitch_column
-                 yaw_rate_column  yaw_rate_unit ("rad/s"|"deg/s")  std_column
+                 yaw_rate_column  yaw_rate_unit ("rad/s"|"deg/s")  std_column  source_column  source
     [reference]  time_column  time_unit  x_column  y_column  yaw_column
     [fixes]      time_column  time_unit  x_column  y_column  z_column  std_column  std (m, where the
                  file gives none: 2.0)
@@ -40,11 +41,16 @@ Covariance: ``std_columns`` (per-axis std, m/s) else ``fom_column`` (cov = fom^2
 constant ``velocity_std``; a non-finite or non-positive std/fom falls back to ``velocity_std``
 (counted in ``dvl_default_cov``). ``valid_column`` accepts 1/0, true/false, yes/no.
 Rows with a non-finite heading are dropped and counted; a non-finite velocity marks the sample
-invalid.
+invalid. Two sensors in one file (:mod:`gridnav.io.sources`): where ``source_column`` names each
+row's sensor, a file whose rows name several is refused listing them, unless ``source`` picks one
+(the others are skipped and counted: ``dvl_other_sources_skipped``, ``heading_other_sources_skipped``);
+without it, velocities or headings that alternate between two disagreeing values are refused.
 
 Units are checked against the data: a time column whose stamps lie beyond the year 2100, or
 whose rate exceeds 10 kHz, is refused naming the unit it more likely has (ms since the epoch
-read as s, s read as ms); a rate below 0.05 Hz is a warning. A heading column the mapping calls
+read as s, s read as ms); a rate below 0.05 Hz is a warning. A DVL file whose median horizontal
+speed exceeds 10 m/s is refused naming the velocity unit it more likely has (cm/s, mm/s, knots:
+:mod:`gridnav.io.velocity_units`). A heading column the mapping calls
 radians with values beyond 2 pi is refused as degrees when it stays within +-360 and jumps by
 more than pi between rows (a wrapped degree heading), and is a warning otherwise (an unwrapped
 multi-turn yaw looks alike); roll or pitch beyond pi rad is refused as degrees. A file that is
@@ -75,11 +81,12 @@ from . import frames as fr
 from .assemble import assemble_log
 from .errors import LogReadError
 from .rosmsg import ns_to_seconds
+from .sources import pick_source
 
 PRESET_DIR = Path(__file__).resolve().parent.parent / "presets"
 
 _TIME_UNITS = {"s": 1.0, "ms": 1e-3, "us": 1e-6, "ns": 1e-9}
-_VELOCITY_UNITS = {"m/s": 1.0, "cm/s": 1e-2, "mm/s": 1e-3}
+_VELOCITY_UNITS = {"m/s": 1.0, "cm/s": 1e-2, "mm/s": 1e-3, "knots": 0.514444}
 _ANGLE_UNITS = {"rad": 1.0, "deg": math.pi / 180.0}
 _RATE_UNITS = {"rad/s": 1.0, "deg/s": math.pi / 180.0}
 _LENGTH_UNITS = {"m": 1.0, "cm": 1e-2, "mm": 1e-3}
@@ -120,6 +127,8 @@ class CsvMapping:
     fom_column: Optional[str] = None
     altitude_column: Optional[str] = None
     velocity_std: float = fr.DEFAULT_DVL_STD
+    dvl_source_column: Optional[str] = None
+    dvl_source: str = ""
     # heading file
     heading_time_column: str = "time"
     heading_time_unit: str = "s"
@@ -130,6 +139,8 @@ class CsvMapping:
     yaw_rate_column: Optional[str] = None
     yaw_rate_unit: str = "rad/s"
     heading_std_column: Optional[str] = None
+    heading_source_column: Optional[str] = None
+    heading_source: str = ""
     # reference file
     reference_time_column: str = "time"
     reference_time_unit: str = "s"
@@ -206,6 +217,11 @@ class CsvMapping:
                     and (value > 0 or (allow_zero and value == 0))):
                 raise ValueError(f"{_key(attr)} must be a finite number {'>= 0' if allow_zero else '> 0'} "
                                  f"({unit}), got {value!r}")
+        for section, column, value in (("dvl", self.dvl_source_column, self.dvl_source),
+                                       ("heading", self.heading_source_column, self.heading_source)):
+            if value and not column:
+                raise ValueError(f"[{section}] source ({value!r}) picks the rows of one sensor by the "
+                                 f"[{section}] source_column, which is not set")
         self.frames()  # validates world, body and the mountings
 
     def frames(self) -> fr.FrameConfig:
@@ -217,13 +233,15 @@ class CsvMapping:
         """Every DVL-file column this mapping reads."""
         cols = [self.dvl_time_column, *self.velocity_columns]
         cols += list(self.velocity_std_columns or ())
-        cols += [c for c in (self.valid_column, self.fom_column, self.altitude_column) if c]
+        cols += [c for c in (self.valid_column, self.fom_column, self.altitude_column,
+                             self.dvl_source_column) if c]
         return cols
 
     def heading_columns(self) -> List[str]:
         """Every heading-file column this mapping reads."""
         return [c for c in (self.heading_time_column, self.heading_column, self.roll_column,
-                            self.pitch_column, self.yaw_rate_column, self.heading_std_column) if c]
+                            self.pitch_column, self.yaw_rate_column, self.heading_std_column,
+                            self.heading_source_column) if c]
 
     def reference_columns(self) -> List[str]:
         return [c for c in (self.reference_time_column, self.reference_x_column,
@@ -241,6 +259,7 @@ class CsvMapping:
 
 _OPTIONAL_COLUMNS = ("valid_column", "fom_column", "altitude_column", "roll_column",
                      "pitch_column", "yaw_rate_column", "heading_std_column",
+                     "dvl_source_column", "heading_source_column",
                      "reference_yaw_column", "fixes_z_column", "fixes_std_column")
 _REQUIRED_TEXT = ("dvl_time_column", "heading_time_column", "heading_column",
                   "reference_time_column", "reference_x_column", "reference_y_column",
@@ -278,11 +297,13 @@ _TOML_KEYS: Dict[Tuple[Optional[str], str], str] = {
     ("dvl", "valid_column"): "valid_column", ("dvl", "std_columns"): "velocity_std_columns",
     ("dvl", "fom_column"): "fom_column", ("dvl", "altitude_column"): "altitude_column",
     ("dvl", "velocity_std"): "velocity_std",
+    ("dvl", "source_column"): "dvl_source_column", ("dvl", "source"): "dvl_source",
     ("heading", "time_column"): "heading_time_column",
     ("heading", "time_unit"): "heading_time_unit", ("heading", "yaw_column"): "heading_column",
     ("heading", "unit"): "heading_unit", ("heading", "roll_column"): "roll_column",
     ("heading", "pitch_column"): "pitch_column", ("heading", "yaw_rate_column"): "yaw_rate_column",
     ("heading", "yaw_rate_unit"): "yaw_rate_unit", ("heading", "std_column"): "heading_std_column",
+    ("heading", "source_column"): "heading_source_column", ("heading", "source"): "heading_source",
     ("reference", "time_column"): "reference_time_column",
     ("reference", "time_unit"): "reference_time_unit",
     ("reference", "x_column"): "reference_x_column", ("reference", "y_column"): "reference_y_column",
@@ -507,6 +528,21 @@ class _Table:
         self.warnings.append(f"{where}: an unwrapped multi-turn yaw in radians, or degrees "
                              "(then set unit = \"deg\" in the mapping's [heading] section)")
 
+    def select_source(self, column: Optional[str], wanted: str, section: str) -> int:
+        """Keep only the rows whose column `column` holds `wanted` (all rows where wanted is "",
+        refused when they name several sources); returns the rows dropped."""
+        if not column:
+            return 0
+        idx = self.header.index(column)
+        labels = [row[idx].strip() for _, row in self.rows]
+        keep = pick_source(labels, wanted or None, f"{self.role} file {self.path}", f"column {column!r}",
+                           f"source ({column!r})",
+                           f"source = \"ID\" in the mapping's [{section}] section (e.g. source = "
+                           f"\"{sorted(set(labels))[0]}\")", f"[{section}] source")
+        dropped = int(np.count_nonzero(~keep))
+        self.rows = [r for r, k in zip(self.rows, keep) if k]
+        return dropped
+
     def where(self, keep=None) -> dict:
         """"source" and "lines" (file line of each row kept) for the reader's messages."""
         lines = np.array([line for line, _ in self.rows], dtype=int)
@@ -568,13 +604,17 @@ def read_csv_log(dvl_csv, heading_csv, mapping: Union[str, Path, CsvMapping, Non
     dvl_table.require(mapping.dvl_columns(), mapping, "optional DVL fields")
     heading_table = _Table(heading_path, "heading")
     heading_table.require(mapping.heading_columns(), mapping, "heading")
+    skipped = {"dvl": dvl_table.select_source(mapping.dvl_source_column, mapping.dvl_source, "dvl"),
+               "heading": heading_table.select_source(mapping.heading_source_column, mapping.heading_source,
+                                                      "heading")}
 
     dvl = _dvl_arrays(dvl_table, mapping, frames)
     imu, dropped = _heading_arrays(heading_table, mapping, frames)
     if imu is None:
         raise LogReadError(f"heading file {heading_path}: no row has a finite heading in column "
                            f"{mapping.heading_column!r} ({len(heading_table.rows)} rows read)")
-    counts = {str(dvl_path): len(dvl_table.rows), str(heading_path): len(heading_table.rows)}
+    counts = {str(dvl_path): len(dvl_table.rows) + skipped["dvl"],
+              str(heading_path): len(heading_table.rows) + skipped["heading"]}
     tables = [dvl_table, heading_table]
     truth = None
     if reference_csv is not None:
@@ -621,10 +661,22 @@ def read_csv_log(dvl_csv, heading_csv, mapping: Union[str, Path, CsvMapping, Non
         if skipped:
             report["notes"].append(f"{skipped} depth rows had a non-finite depth and were skipped")
     report["warnings"] = [w for tab in tables for w in tab.warnings]
+    for section, column, value in (("dvl", mapping.dvl_source_column, mapping.dvl_source),
+                                   ("heading", mapping.heading_source_column, mapping.heading_source)):
+        if column and value:
+            report[f"{section}_source"] = value
+            report[f"{section}_other_sources_skipped"] = skipped[section]
+            if skipped[section]:
+                report["notes"].append(f"{section} file: {skipped[section]} rows of another source than "
+                                       f"{value!r} (column {column!r}) were skipped")
     if dropped:
         report["notes"].append(f"{dropped} heading rows had a non-finite heading and were dropped")
     return assemble_log(dvl, imu, truth, name, report, dvl_gap_threshold=dvl_gap_threshold,
                         imu_gap_threshold=imu_gap_threshold, fixes=fixes, depth=depth)
+
+
+#: How to read one sensor of a CSV file that interleaves two (gridnav.io.sources).
+_ONE_SENSOR = "write each sensor's rows to a file of its own and replay one"
 
 
 def _dvl_arrays(table: _Table, mapping: CsvMapping, frames: fr.FrameConfig) -> dict:
@@ -647,8 +699,11 @@ def _dvl_arrays(table: _Table, mapping: CsvMapping, frames: fr.FrameConfig) -> d
     altitude = (table.numbers(mapping.altitude_column) if mapping.altitude_column
                 else np.full(n, np.nan))
     altitude = np.where(np.isfinite(altitude) & (altitude >= 0), altitude, np.nan)
+    hint = (f"set velocity_unit in the mapping's [dvl] section (now {mapping.velocity_unit!r}; accepted: "
+            f"{', '.join(_VELOCITY_UNITS)})")
     return {"t": t, "v_body": v_body, "valid": valid, "cov": cov_body, "fom": fom,
-            "altitude": altitude, "default_cov": default_cov, **table.where()}
+            "altitude": altitude, "default_cov": default_cov, "unit_hint": hint, "source_hint": _ONE_SENSOR,
+            **table.where()}
 
 
 def _heading_arrays(table: _Table, mapping: CsvMapping, frames: fr.FrameConfig):
@@ -685,7 +740,7 @@ def _heading_arrays(table: _Table, mapping: CsvMapping, frames: fr.FrameConfig):
         pitch_b = np.full(k, np.nan)
     return {"t": t[keep], "yaw": yaw_b, "yaw_rate": yaw_rate, "yaw_var": yaw_var,
             "yaw_rate_var": np.full(k, np.nan), "roll": roll_b, "pitch": pitch_b,
-            **table.where(keep)}, dropped
+            "source_hint": _ONE_SENSOR, **table.where(keep)}, dropped
 
 
 def _reference_arrays(table: _Table, mapping: CsvMapping, frames: fr.FrameConfig) -> dict:

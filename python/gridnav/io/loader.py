@@ -6,7 +6,7 @@ Dispatch on ``path``:
   or a ``.db3`` / ``.mcap`` file; :func:`is_bag`): :func:`gridnav.io.bag.read_bag` (options:
   dvl_topic, imu_topic, truth_topic, frames, use_receive_time, progress, dvl_default_std,
   dvl_gap_threshold, imu_gap_threshold, name, fix_topics, depth_topic, fix_std, datum,
-  water_density, atmospheric_pressure).
+  water_density, atmospheric_pressure, dvl_frame_id, imu_frame_id).
 - ``*.csv``: a DVL or a heading CSV; its partner is found by the mapping's suffixes:
   ``<run>_dvl.csv`` <-> ``<run>_ahrs.csv`` (and ``<run>_reference.csv``, ``<run>_fixes.csv``,
   ``<run>_depth.csv`` where present), with the default suffixes. Options: mapping (preset

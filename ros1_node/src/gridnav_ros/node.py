@@ -89,9 +89,13 @@ class SensorMonitor:
         self.first_receive: Optional[float] = None
         self.last_receive: Optional[float] = None
         self.last_stamp: Optional[float] = None
+        self.frame_ids: Dict[str, int] = {}  # header.frame_id -> messages (DVL and IMU)
 
-    def received(self, now: float, stamp: float) -> None:
+    def received(self, now: float, stamp: float, frame_id: Optional[str] = None) -> None:
         self.count += 1
+        if frame_id is not None:
+            frame_id = frame_id.lstrip("/")
+            self.frame_ids[frame_id] = self.frame_ids.get(frame_id, 0) + 1
         if self.first_receive is None:
             self.first_receive = now
         self.last_receive = now
@@ -109,6 +113,11 @@ class SensorMonitor:
         age = now - self.last_receive
         if age > self.timeout:
             return WARN, f"stalled: last message on {self.topic} {age:.1f} s ago"
+        if len(self.frame_ids) > 1:  # two sensors on one topic (gridnav.io.sources): the estimate follows neither
+            found = ", ".join(f"{f!r} ({n} messages)" for f, n in
+                              sorted(self.frame_ids.items(), key=lambda item: -item[1]))
+            return WARN, (f"{len(self.frame_ids)} sources on {self.topic}, told apart by header.frame_id: {found}; "
+                          "the estimator reads one sensor per topic: publish each on its own topic")
         span = self.last_receive - self.first_receive
         rate = (self.count - 1) / span if span > 0 else float("nan")
         return OK, f"receiving ({rate:.1f} Hz)" if rate == rate else "receiving"
@@ -213,12 +222,14 @@ class GridnavNode:
         self._dvl_type_seen = type_name
         self._on_dvl(msg, type_name)
 
-    def _arrived(self, monitor: SensorMonitor, t: float, now: float, fell_back: bool) -> None:
-        """A message of monitor's topic stamped t arrived at ROS time now (lock held): a new
-        playback resets first; zero stamps are counted; the monitor notes it."""
+    def _arrived(self, monitor: SensorMonitor, t: float, now: float, fell_back: bool,
+                 frame_id: Optional[str] = None) -> None:
+        """A message of monitor's topic stamped t (with frame_id, for DVL and IMU) arrived at ROS
+        time now (lock held): a new playback resets first; zero stamps are counted; the monitor
+        notes it."""
         self._reset_on_new_playback(monitor, t, now)
         self.counters["zero_stamps"] += int(fell_back)
-        monitor.received(now, t)
+        monitor.received(now, t, frame_id)
 
     def _decode_any(self, raw: rospy.AnyMsg, topic: str, role: str, accepted,
                     wrong_type_counter: str = "input_wrong_type") -> "tuple":
@@ -337,7 +348,7 @@ class GridnavNode:
                                 f"cannot convert a {type_name} message on {self.settings.dvl_topic}: {err}")
             return
         with self._lock:
-            self._arrived(self.dvl_monitor, t, now_s, fell_back)
+            self._arrived(self.dvl_monitor, t, now_s, fell_back, msg.header.frame_id)
             self.estimator.add_dvl(sample)
             self._publish(self.estimator.poll(), now_s)
 
@@ -352,7 +363,7 @@ class GridnavNode:
                                 f"cannot convert an Imu message on {self.settings.imu_topic}: {err}")
             return
         with self._lock:
-            self._arrived(self.imu_monitor, t, now_s, fell_back)
+            self._arrived(self.imu_monitor, t, now_s, fell_back, msg.header.frame_id)
             if sample is None:
                 self.counters["imu_no_orientation"] += 1
                 self._log_throttled("imu_orientation", rospy.logwarn,
@@ -517,6 +528,8 @@ class GridnavNode:
         stat.add("messages", count)
         stat.add("last_stamp_s", last_stamp if last_stamp is not None else "none")
         stat.add("timeout_s", monitor.timeout)
+        if role in ("DVL", "IMU"):
+            stat.add("frame_ids", ", ".join(sorted(monitor.frame_ids)) or "none yet")
         if role == "DVL":
             stat.add("type", self._dvl_type_seen or "auto (nothing received yet)")
             stat.add("invalid_samples", stats["dvl_invalid"])
