@@ -195,6 +195,12 @@ def test_two_dvls_on_one_topic_are_refused_and_one_can_be_picked(good_bag, tmp_p
     same = _two_sensors(good_bag, tmp_path / "dvl_same.bag", "/dvl/twist", "dvl_link", _dvl_turn_90)
     with pytest.raises(LogReadError, match="horizontal velocity alternates between two sources"):
         read_bag(same)
+    # Two DVLs that agree, with one frame id: a warning (not 120 spurious gaps without a word).
+    agree = read_bag(_two_sensors(good_bag, tmp_path / "dvl_agree.bag", "/dvl/twist", "dvl_link", lambda m: None))
+    assert len(agree.report["dvl_gaps"]) > 100
+    assert any("DVL topic /dvl/twist: the intervals between samples alternate between 5 ms and 95 ms" in w
+               and "reported as a gap" in w for w in agree.report["warnings"])
+    assert not any("alternate" in w for w in base.report["warnings"])
 
 
 def test_the_cli_picks_one_imu_by_frame_id(good_bag, tmp_path):

@@ -44,7 +44,8 @@ cannot tell).  Stream dicts may carry ``"source"`` (a text naming the topic or f
 Two sensors in one stream (:mod:`gridnav.io.sources`): DVL velocities or IMU headings that
 alternate between two disagreeing values from one sample to the next are refused (LogReadError
 naming the stream; a stream dict may carry ``"frame_ids"``, the frame ids of its messages, and
-``"source_hint"``, how to pick one sensor, for that message).
+``"source_hint"``, how to pick one sensor, for that message); stamps whose intervals alternate
+short and long (two sensors whose values agree) are a warning.
 
 The reader adds its own keys (source, format, time_source, frames, topics/files, messages).
 """
@@ -57,7 +58,7 @@ import numpy as np
 from ..data import DepthSamples, DvlSamples, ImuSamples, PositionFixes, SensorLog, Trajectory
 from . import timesync
 from .errors import LogReadError
-from .sources import check_alternating
+from .sources import check_alternating, interval_warning
 from .velocity_units import check_velocity_unit
 
 #: How many clock jumps a message spells out (the report lists them all).
@@ -221,12 +222,15 @@ def assemble_log(dvl: dict, imu: dict, truth: Optional[dict], name: str, report:
     imu_samples = ImuSamples(**{k: np.asarray(imu[k], float)[order]
                                 for k in ("t", "yaw", "yaw_rate", "yaw_var", "yaw_rate_var",
                                           "roll", "pitch")})
-    for stream, kind, t, values, option in (
-            (dvl, "velocity", dvl_samples.t[valid], v[valid], "--dvl-frame-id"),
-            (imu, "yaw", imu_samples.t, imu_samples.yaw, "--imu-frame-id")):
-        check_alternating(kind, t, values, _where(stream, name, report),
-                          stream.get("source_hint") or "record each sensor on its own topic or with its own "
-                          f"header.frame_id (then pick one with {option} ID)", stream.get("frame_ids"))
+    for stream, kind, t, values, stamps, option in (
+            (dvl, "velocity", dvl_samples.t[valid], v[valid], dvl_samples.t, "--dvl-frame-id"),
+            (imu, "yaw", imu_samples.t, imu_samples.yaw, imu_samples.t, "--imu-frame-id")):
+        how = (stream.get("source_hint") or "record each sensor on its own topic or with its own "
+               f"header.frame_id (then pick one with {option} ID)")
+        check_alternating(kind, t, values, _where(stream, name, report), how, stream.get("frame_ids"))
+        warning = interval_warning(stamps, _where(stream, name, report), how)
+        if warning:
+            report["warnings"].append(warning)
 
     truth_traj = None
     if truth is not None:

@@ -18,11 +18,15 @@ sources found and how to pick one:
   on. Refused where, over at least MIN_SAMPLES samples, the median step to the next sample
   exceeds the threshold (ALTERNATING_YAW_RAD for a heading, ALTERNATING_SPEED_MPS for a
   velocity) and ALTERNATING_RATIO times the median step two samples on.
+- intervals (every reader, :func:`interval_warning`): stamps whose intervals alternate short
+  and long (two sensors at one rate, a fixed offset apart, whose values agree) are a warning
+  (``--strict``: exit 3): every long interval would otherwise be a spurious gap.
 """
 from __future__ import annotations
 
+import math
 from collections import Counter
-from typing import List, Optional, Sequence
+from typing import List, Optional, Sequence, Tuple
 
 import numpy as np
 
@@ -37,6 +41,10 @@ ALTERNATING_YAW_RAD = np.deg2rad(5.0)
 ALTERNATING_SPEED_MPS = 0.05
 #: ... and this many times the median step two samples on: two interleaved sources.
 ALTERNATING_RATIO = 4.0
+#: Intervals alternating short and long (the long this many times the short, in this share of
+#: the positions): two interleaved sources whose values agree (a warning).
+INTERVAL_RATIO = 4.0
+INTERVAL_SHARE = 0.9
 
 
 def frame_id_listing(frame_ids: Sequence[str]) -> str:
@@ -94,6 +102,12 @@ def check_alternating(kind: str, t: np.ndarray, values: np.ndarray, where: str, 
     sources (see the module docstring). kind: "yaw" (values (n,) rad) or "velocity" (values
     (n, 2+) m/s, horizontal part used; rows with a NaN left out); where: the source; how: what
     to do about it; frame_ids: the frame id(s) the messages carry, for the message."""
+    with np.errstate(over="ignore", invalid="ignore"):  # huge values: inf steps, no RuntimeWarning
+        _check_alternating(kind, t, values, where, how, frame_ids)
+
+
+def _check_alternating(kind: str, t: np.ndarray, values: np.ndarray, where: str, how: str,
+                       frame_ids: Optional[Sequence[str]]) -> None:
     t = np.asarray(t, dtype=float)
     order = np.argsort(t, kind="stable")
     if kind == "yaw":
@@ -129,4 +143,37 @@ def check_alternating(kind: str, t: np.ndarray, values: np.ndarray, where: str, 
         f"{'topic' if 'topic' in where else 'file'}, which the estimators cannot follow; {how}")
 
 
-__all__ = ["check_alternating", "frame_id_listing", "pick_frame_id", "pick_source"]
+def alternating_intervals(t: np.ndarray) -> Optional[Tuple[float, float]]:
+    """(short, long) median intervals (s) where the intervals between the stamps (sorted,
+    repeats left out) alternate, short and long, in at least INTERVAL_SHARE of the even and of the
+    odd positions, the long at least INTERVAL_RATIO times the short: two sensors interleaved (at
+    one rate, a fixed offset apart), which makes every long interval a "gap" of the stream;
+    None otherwise."""
+    t = np.unique(np.asarray(t, dtype=float))
+    with np.errstate(over="ignore", invalid="ignore"):
+        dt = np.diff(t)
+    if dt.size < MIN_SAMPLES:
+        return None
+    even, odd = dt[0::2], dt[1::2]
+    short, long = sorted((float(np.median(even)), float(np.median(odd))))
+    if not (short > 0 and long >= INTERVAL_RATIO * short):
+        return None
+    cut = math.sqrt(short * long)
+    low, high = (even, odd) if np.median(even) < np.median(odd) else (odd, even)
+    if np.mean(low < cut) >= INTERVAL_SHARE and np.mean(high > cut) >= INTERVAL_SHARE:
+        return short, long
+    return None
+
+
+def interval_warning(t: np.ndarray, where: str, how: str) -> Optional[str]:
+    """The warning about a stream whose intervals alternate (:func:`alternating_intervals`), or None."""
+    found = alternating_intervals(t)
+    if found is None:
+        return None
+    short, long = found
+    return (f"{where}: the intervals between samples alternate between {short * 1e3:.3g} ms and {long * 1e3:.3g} ms: "
+            "likely two sensors interleaved (the same rate, a fixed offset apart) whose values agree; every long "
+            f"interval is then reported as a gap of the stream; {how}")
+
+
+__all__ = ["alternating_intervals", "check_alternating", "interval_warning", "frame_id_listing", "pick_frame_id", "pick_source"]

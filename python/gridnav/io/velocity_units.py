@@ -18,6 +18,7 @@ is likely too low for the vehicle.
 """
 from __future__ import annotations
 
+import functools
 from typing import List, Optional, Tuple
 
 import numpy as np
@@ -33,13 +34,25 @@ SPEED_LIMIT_WARNING_SHARE = 0.05
 CANDIDATE_UNITS: Tuple[Tuple[str, float], ...] = (("knots", 0.514444), ("cm/s", 0.01), ("mm/s", 0.001))
 
 
+def _quiet(func):
+    """Run func without numpy RuntimeWarnings: speeds near 1e308 m/s overflow to inf in medians
+    and percentiles, and are refused all the same."""
+    @functools.wraps(func)
+    def wrapper(*args, **kwargs):
+        with np.errstate(over="ignore", invalid="ignore"):
+            return func(*args, **kwargs)
+    return wrapper
+
+
 def horizontal_speeds(v_body, valid) -> np.ndarray:
     """Horizontal speeds (m/s) of the valid samples with a finite horizontal velocity."""
     v = np.asarray(v_body, dtype=float).reshape(-1, 3)
     ok = np.asarray(valid, dtype=bool) & np.all(np.isfinite(v[:, :2]), axis=1)
-    return np.hypot(v[ok, 0], v[ok, 1])
+    with np.errstate(over="ignore"):  # (beyond 1e308 m/s: inf, refused all the same)
+        return np.hypot(v[ok, 0], v[ok, 1])
 
 
+@_quiet
 def likely_units(speeds: np.ndarray, limit: float) -> List[Tuple[str, float, float]]:
     """[(unit, median m/s, 99th percentile m/s), ...] of the candidate units under which the
     speeds (read as m/s) would be plausible; largest unit first (see the module docstring)."""
@@ -56,6 +69,7 @@ def _unit_phrase(speeds: np.ndarray, limit: float) -> str:
     return f"the velocities are more likely in {shown}" if shown else ""
 
 
+@_quiet
 def check_velocity_unit(v_body, valid, where: str, fix_hint: str) -> None:
     """LogReadError where the median horizontal speed of the valid samples exceeds
     MAX_PLAUSIBLE_DVL_SPEED_MPS, naming the likely unit; where: the source (file, topic);
@@ -74,6 +88,7 @@ def check_velocity_unit(v_body, valid, where: str, fix_hint: str) -> None:
         f"; {fix_hint}")
 
 
+@_quiet
 def speed_limit_findings(v_body, valid, max_speed_mps: float, name: str) -> Tuple[Optional[str], List[str]]:
     """(error or None, warnings) about the valid samples faster than max_speed_mps (which the
     estimators treat as invalid); see the module docstring for the shares."""
