@@ -176,4 +176,5 @@ def interval_warning(t: np.ndarray, where: str, how: str) -> Optional[str]:
             f"interval is then reported as a gap of the stream; {how}")
 
 
-__all__ = ["alternating_intervals", "check_alternating", "interval_warning", "frame_id_listing", "pick_frame_id", "pick_source"]
+__all__ = ["alternating_intervals", "check_alternating", "frame_id_listing", "interval_warning", "pick_frame_id",
+           "pick_source"]
