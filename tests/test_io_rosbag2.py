@@ -294,3 +294,41 @@ def test_a_ros2_storage_file_named_bag_says_what_to_do(bags, tmp_path):
     shutil.copy(_storage(bags["sqlite3"]), path)
     with pytest.raises(LogReadError, match=r"SQLite file \(a ROS 2 .db3 bag\?\).*rename it to .db3"):
         read_bag(path)
+
+
+@pytest.mark.skipif(not _mcap_writable(), reason="the installed rosbags cannot write MCAP rosbag2 storage")
+def test_an_mcap_with_64_kib_zeroed_mid_file_is_an_error_naming_what_was_read(tmp_path, capsys):
+    # As reproduced (a shorter run): the zeroed 64 KiB fall inside chunks the reader skips silently.
+    log = simulate(load_scenario("circle", {"duration_s": 50}), seed=3)
+    folder = write_rosbag2(log.shifted(1000.0), tmp_path / "zeroed", storage="mcap")
+    storage = _storage(folder)
+    data = bytearray(storage.read_bytes())
+    mid = len(data) // 2
+    data[mid:mid + 65536] = bytes(65536)
+    storage.write_bytes(bytes(data))
+    with pytest.raises(LogReadError, match="fewer messages than metadata.yaml counts") as err:
+        read_bag(folder)
+    text = str(err.value)
+    assert str(folder) in text and "/dvl/twist: " in text and " missing)" in text and "read: " in text, text
+    assert cli.main(["replay", str(folder), "-o", str(tmp_path / "o")] + FAST) == 2
+    assert "fewer messages than metadata.yaml counts" in capsys.readouterr().err
+    assert not (tmp_path / "o").exists()
+
+
+@pytest.mark.parametrize("storage", STORAGES)
+def test_metadata_counts_are_compared_with_the_messages_read(bags, storage, tmp_path):
+    import yaml
+    folder = tmp_path / "edited"
+    shutil.copytree(bags[storage], folder)
+    meta = yaml.safe_load((folder / "metadata.yaml").read_text())
+    entries = meta["rosbag2_bagfile_information"]["topics_with_message_count"]
+    dvl = [e for e in entries if e["topic_metadata"]["name"] == "/dvl/twist"][0]
+    n = dvl["message_count"]
+    dvl["message_count"] = n + 7  # the storage lost 7 messages
+    (folder / "metadata.yaml").write_text(yaml.safe_dump(meta))
+    with pytest.raises(LogReadError, match=rf"/dvl/twist: {n} of {n + 7} \(7 missing\)"):
+        read_bag(folder)
+    dvl["message_count"] = n - 3  # metadata.yaml out of date: a warning (--strict: exit 3)
+    (folder / "metadata.yaml").write_text(yaml.safe_dump(meta))
+    log = read_bag(folder)
+    assert any(f"/dvl/twist: {n}, listed {n - 3}" in w for w in log.report["warnings"]), log.report["warnings"]

@@ -556,6 +556,24 @@ def read_bag(path, dvl_topic: Optional[str] = None, imu_topic: Optional[str] = N
     finally:
         reader.close()
 
+    listed = {t: int(infos[t].msgcount) for t in roles}
+    count_warnings = []
+    if bag.format == "rosbag2":  # the storage must hold what metadata.yaml counts
+        short = {t: (counts[t], n) for t, n in listed.items() if counts[t] < n}
+        if short:
+            missing = ", ".join(f"{t}: {got} of {n} ({n - got} missing)" for t, (got, n) in sorted(short.items()))
+            raise LogReadError(
+                f"{path}: the storage holds fewer messages than metadata.yaml counts ({missing}); the "
+                f"storage is damaged or cut short, and a replay would skip the lost time silently; read: "
+                f"{_format_counts(counts)}. `mcap recover` (MCAP) or `sqlite3 FILE.db3 .recover` (.db3) "
+                "may restore what is left, then `ros2 bag reindex` rebuilds metadata.yaml")
+        extra = {t: (counts[t], n) for t, n in listed.items() if counts[t] > n}
+        if extra:
+            count_warnings.append(
+                "the storage holds more messages than metadata.yaml counts ("
+                + ", ".join(f"{t}: {got}, listed {n}" for t, (got, n) in sorted(extra.items()))
+                + "); metadata.yaml is out of date (`ros2 bag reindex` rebuilds it)")
+
     for role in ("dvl", "imu"):
         if not raw[role]:
             raise LogReadError(f"{path}: topic {chosen[role]} ({role}) has no messages; read: "
@@ -568,6 +586,8 @@ def read_bag(path, dvl_topic: Optional[str] = None, imu_topic: Optional[str] = N
               "notes": list(bag.notes) + list(chosen["notes"]) + list(chosen["candidate_notes"])}
     if bag.storage:
         report["storage"] = bag.storage
+    if count_warnings:
+        report.setdefault("warnings", []).extend(count_warnings)
     if zero_stamps:
         report["notes"].append(f"{zero_stamps} messages had a zero header stamp; their "
                                "receive time was used")
