@@ -301,7 +301,9 @@ def test_an_output_folder_of_someone_elses_files_is_refused(bag, tmp_path, capsy
     mine = tmp_path / "bags"
     shutil.copytree(bag.parent, mine)
     assert cli.main(["replay", str(mine / "run.bag"), "-o", str(mine)] + FAST) == 2
-    assert "holds files gridnav did not write (run.bag)" in capsys.readouterr().err
+    assert "holds the input" in capsys.readouterr().err
+    assert cli.main(["replay", str(bag), "-o", str(mine)] + FAST) == 2
+    assert "holds files gridnav did not write (run.bag" in capsys.readouterr().err
     assert (mine / "run.bag").read_bytes() == bag.read_bytes()
 
 

@@ -51,9 +51,9 @@ def test_folders_gridnav_did_not_write_are_refused(tmp_path, monkeypatch):
     (mine / "metrics.json").write_text("{}")
     with pytest.raises(OutputError, match=r"holds files gridnav did not write \(night1_dvl.csv\)"):
         check_output_folder(mine)
-    old = tmp_path / "old_output"  # an output of an older gridnav: no marker, gridnav's names only
+    old = tmp_path / "old_output"  # an output of an older gridnav: its marker, gridnav's names only
     (old / "run").mkdir(parents=True)
-    for name in ("metrics.json", "report.md", "run/trajectory.csv", "run/summary.json", "run/run_errors.png"):
+    for name in (MARKER, "metrics.json", "report.md", "run/trajectory.csv", "run/summary.json", "run/run_errors.png"):
         (old / name).write_text("x")
     assert check_output_folder(old) == old
     with pytest.raises(OutputError, match="must be named"):

@@ -3,6 +3,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import sys
 from pathlib import Path
 from typing import List, Optional
@@ -80,13 +81,31 @@ def _print_table(doc: dict) -> None:
     print(metrics_markdown_table(doc))
 
 
-def _output_folder(args) -> Path:
-    """-o/--output, checked before any work: named, and a folder gridnav may (re)build."""
-    from .outputs import OutputError, check_output_folder
+def _inputs(args, *names: str) -> List[str]:
+    """The paths the command reads (its arguments ``names`` and any --csv-mapping file) that
+    exist: the output folder must neither hold them nor lie inside them."""
+    items = []
+    for name in names + ("csv_mapping",):
+        value = getattr(args, name, None)
+        for item in value if isinstance(value, (list, tuple)) else [value]:
+            if item and os.path.lexists(item):
+                items.append(item)
+    return items
+
+
+def _output_folder(args, inputs=()) -> Path:
+    """-o/--output, checked before any work: named, outside every input, and a folder gridnav
+    may (re)build (gridnav.outputs.check_output_folder)."""
+    from .outputs import OutputError, check_output_folder, legacy_output
     try:
-        return check_output_folder(args.output)
+        out = check_output_folder(args.output, inputs)
     except OutputError as err:
         raise OutputError(f"-o/--output: {err}") from None
+    if legacy_output(out):
+        from .outputs import display_path
+        _warn(args.command, f"{display_path(out)} is the output of an older gridnav (no manifest, "
+                            "only gridnav's files): it is replaced as a whole")
+    return out
 
 
 def cmd_demo(args) -> int:
@@ -100,7 +119,7 @@ def cmd_demo(args) -> int:
 
 def cmd_simulate(args) -> int:
     from .experiment import run_scenario
-    _output_folder(args)
+    _output_folder(args, _inputs(args, "scenario"))
     if args.bag is not None and not args.bag.strip():
         raise ValueError("--bag must name a file (got an empty string)")
     overrides = _parse_sets(args.set, "--set")
@@ -276,7 +295,8 @@ def cmd_replay(args) -> int:
     from .outputs import display_path, staged_folder, write_json
     from .progress import ProgressBar
     # Everything the command line says is checked before any log is read.
-    out = _output_folder(args)
+    inputs = _inputs(args, "logs")
+    out = _output_folder(args, inputs)
     config = _estimator_config(args)
     fix_options = _fix_options(args)
     mapping = _csv_mapping(args)
@@ -293,7 +313,7 @@ def cmd_replay(args) -> int:
 
     doc, files, notes, warnings = {}, [], [], []
     try:
-        with staged_folder(out) as stage:
+        with staged_folder(out, inputs) as stage:
             stop = False
             for record in records:
                 if stop:
@@ -393,6 +413,11 @@ def cmd_ratemap(args) -> int:
     from .analysis.cellmaps import analyse_cells, write_cell_maps, write_module_cell_maps
     from .experiment import evaluate
     from .progress import ProgressBar
+    from .analysis.ratemap import check_bin_size
+    from .outputs import staged_folder
+    out = _output_folder(args, _inputs(args, "source"))
+    if not (math.isfinite(args.bin_size) and args.bin_size > 0):
+        raise ValueError(f"--bin-size must be a finite number of metres > 0, got {args.bin_size!r}")
     config = _estimator_config(args)
     if args.cells is not None and args.n_cells is not None:
         raise ValueError("give either --cells or --n-cells, not both")
@@ -448,6 +473,9 @@ def cmd_ratemap(args) -> int:
         else:
             xy = np.column_stack([np.interp(record.t, log.truth.t, log.truth.xy[:, 0]),
                                   np.interp(record.t, log.truth.t, log.truth.xy[:, 1])])
+        if len(xy):  # the grid of bins is bounded before it is built (rate_map checks it too)
+            span = np.ptp(np.asarray(xy, dtype=float), axis=0)
+            check_bin_size(args.bin_size, float(span[0]), float(span[1]), name="--bin-size")
         results.append(analyse_cells(xy, record, bin_size=args.bin_size, smoothing=args.smoothing,
                                      min_occupancy=args.min_occupancy))
     record, result = records[0], results[0]
@@ -473,16 +501,16 @@ def cmd_ratemap(args) -> int:
                                   "spacing_m_in_grid_estimate_frame": record.gamma,
                                   "orientation_rad": (-beta) % (math.pi / 3),
                                   "note": "fields form a hexagonal lattice oriented at -beta (mod 60 deg)"}
-    out = Path(args.output)
     title = (f"{log.name}: {args.positions} positions, bins {result.maps.bin_size:g} m, "
              f"smoothing {result.maps.smoothing:g} m")
     predicted = own_positions and not args.no_predicted
-    if several:
-        doc, files = write_module_cell_maps(out, list(zip(results, records)), nx=cfg.nx, title=title, info=info,
-                                            predicted=predicted, own_positions=own_positions)
-    else:
-        doc, files = write_cell_maps(out, result, record, nx=cfg.nx, title=title, info=info, predicted=predicted,
-                                     own_positions=own_positions)
+    with staged_folder(out, _inputs(args, "source")) as stage:  # swapped in as a whole when written
+        if several:
+            doc, files = write_module_cell_maps(stage, list(zip(results, records)), nx=cfg.nx, title=title,
+                                                info=info, predicted=predicted, own_positions=own_positions)
+        else:
+            doc, files = write_cell_maps(stage, result, record, nx=cfg.nx, title=title, info=info,
+                                         predicted=predicted, own_positions=own_positions)
 
     def f(v, width, digits):
         return f"{'n/a':>{width}}" if v is None else f"{v:{width}.{digits}f}"

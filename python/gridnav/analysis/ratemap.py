@@ -25,7 +25,8 @@ from typing import Optional, Sequence, Tuple, Union
 import numpy as np
 from scipy import ndimage
 
-__all__ = ["RateMap", "rate_map", "Autocorrelogram", "autocorrelogram"]
+__all__ = ["MAX_BINS", "RateMap", "rate_map", "Autocorrelogram", "autocorrelogram", "bin_size_range",
+           "check_bin_size"]
 
 ArrayLike = Union[np.ndarray, Sequence]
 
@@ -106,6 +107,39 @@ def _edges(lo: float, hi: float, bin_size: float) -> np.ndarray:
     return lo + bin_size * np.arange(n + 1)
 
 
+#: The most bins a rate map may have (memory and time grow with them).
+MAX_BINS = 4_000_000
+
+
+def bin_size_range(width: float, height: float) -> Tuple[float, float]:
+    """(smallest, largest) bin size in metres for an extent of width x height metres: at most
+    :data:`MAX_BINS` bins, and at least two along the longer side (a rate map of one bin has no
+    fields, and predicted field centres over a bin far larger than the run cost memory in
+    proportion to the bin's area). (nan, 0) for an extent of no size."""
+    width, height = max(float(width), 0.0), max(float(height), 0.0)
+    longest = max(width, height)
+    if not (longest > 0 and math.isfinite(longest)):
+        return math.nan, 0.0
+    # (w / b + 1) (h / b + 1) <= MAX_BINS bounds the number of bins; solve for u = 1 / b.
+    a, b, c = width * height, width + height, 1.0 - MAX_BINS
+    u = (-c / b) if a == 0 else (-b + math.sqrt(b * b - 4 * a * c)) / (2 * a)
+    return 1.0 / u, longest / 2.0
+
+
+def check_bin_size(bin_size: float, width: float, height: float, name: str = "bin_size") -> float:
+    """``bin_size`` (m) if it lies within :func:`bin_size_range` of the extent, else ValueError
+    naming ``name``, the accepted range and the extent."""
+    lo, hi = bin_size_range(width, height)
+    if not hi > 0:
+        raise ValueError(f"{name}: the positions span {width:.3g} m x {height:.3g} m (the run does not move), "
+                         "so there is no rate map to draw")
+    if not lo <= bin_size <= hi:
+        raise ValueError(f"{name} must be in [{lo:.3g}, {hi:.3g}] m for this run's extent ({width:.3g} m x "
+                         f"{height:.3g} m: at most {MAX_BINS:.0e} bins, at least 2 along the longer side), "
+                         f"got {bin_size:g}")
+    return bin_size
+
+
 def rate_map(position: ArrayLike, activity: ArrayLike, dt: Union[None, float, ArrayLike] = None, *,
              bin_size: float = 0.05, smoothing: float = 0.05,
              extent: Optional[Sequence[float]] = None, min_occupancy: float = 0.0) -> RateMap:
@@ -115,7 +149,8 @@ def rate_map(position: ArrayLike, activity: ArrayLike, dt: Union[None, float, Ar
     activity: (n,) one cell, or (n, K) K cells; finite.
     dt: seconds each sample stands for: a scalar, (n,) (>= 0, finite), or None (weight 1 per
         sample, occupancy in samples; for a constant sampling rate the map is the same).
-    bin_size: side of the square bins, metres, > 0.
+    bin_size: side of the square bins, metres, > 0, within :func:`bin_size_range` of the extent
+        (at most :data:`MAX_BINS` bins, at least 2 along the longer side).
     smoothing: standard deviation of the Gaussian kernel, metres, >= 0 (0: no smoothing). The
         kernel is truncated at 4 standard deviations.
     extent: (xmin, xmax, ymin, ymax) metres, xmax > xmin, ymax > ymin; default: the extent of
@@ -162,6 +197,8 @@ def rate_map(position: ArrayLike, activity: ArrayLike, dt: Union[None, float, Ar
             raise ValueError("dt must be finite and >= 0 (seconds)")
     if extent is None:
         lo, hi = pos.min(axis=0), pos.max(axis=0)
+        span = hi - lo
+        check_bin_size(bin_size, float(span[0]), float(span[1]))
         xmin, xmax, ymin, ymax = lo[0], max(hi[0], lo[0] + bin_size), lo[1], max(hi[1], lo[1] + bin_size)
     else:
         ext = np.asarray(extent, dtype=float)
@@ -169,10 +206,11 @@ def rate_map(position: ArrayLike, activity: ArrayLike, dt: Union[None, float, Ar
             raise ValueError(f"extent must be (xmin, xmax, ymin, ymax) metres with xmax > xmin and ymax > ymin, "
                              f"got {extent!r}")
         xmin, xmax, ymin, ymax = ext
+        check_bin_size(bin_size, float(xmax - xmin), float(ymax - ymin))
     x_edges, y_edges = _edges(xmin, xmax, bin_size), _edges(ymin, ymax, bin_size)
     nbx, nby = len(x_edges) - 1, len(y_edges) - 1
-    if nbx * nby > 4_000_000:
-        raise ValueError(f"bin_size {bin_size} m gives {nbx} x {nby} bins over the extent; at most 4e6 bins")
+    if nbx * nby > MAX_BINS:  # check_bin_size's range keeps within this; a guard for rounding
+        raise ValueError(f"bin_size {bin_size} m gives {nbx} x {nby} bins over the extent; at most {MAX_BINS:.0e} bins")
     ix = np.floor((pos[:, 0] - x_edges[0]) / bin_size).astype(np.int64)
     iy = np.floor((pos[:, 1] - y_edges[0]) / bin_size).astype(np.int64)
     # A sample exactly on the upper edge of the extent belongs to the last bin.

@@ -8,7 +8,11 @@ reports; it does not repair the bag (``rosbag reindex`` does that with ROS insta
 
 The scan is total: whatever the bytes (random data, a truncation anywhere, flipped bits, a
 record without its ``conn`` or ``op`` field, a chunk that does not decompress), :func:`scan_bag`
-returns its report, with the first problem in ``"problem"``. The only exception it raises is
+returns its report, with the first problem in ``"problem"``.  Its cost is bounded by the file's
+size: a chunk is decompressed to at most the uncompressed size its header declares (another
+size is damage), and the declared sizes together may not exceed :data:`MAX_EXPANSION` times the
+file size (at least :data:`MIN_SCAN_BUDGET`), :data:`MAX_CHUNK_BYTES` per chunk; a chunk
+claiming more stops the scan there, as damage. The only exception it raises is
 :class:`gridnav.io.errors.LogReadError`, for a file it cannot open or read at all.
 """
 from __future__ import annotations
@@ -25,8 +29,14 @@ from .errors import LogReadError
 _OP_MSGDATA, _OP_BAGHEADER, _OP_CHUNK, _OP_CONNECTION = 2, 3, 5, 7
 #: The first line of a ROS 1 bag of the format rosbags and gridnav read.
 BAG_MAGIC = b"#ROSBAG V2.0"
-#: Chunks that decompress to more than this are not decompressed (a bag's chunks are ~768 KiB).
-_MAX_CHUNK_BYTES = 1 << 30
+#: A chunk that declares more than this uncompressed size is not decompressed (rosbag's chunks
+#: are ~768 KiB; one holds a single message larger than that whole).
+MAX_CHUNK_BYTES = 1 << 28
+#: The scan decompresses at most this many bytes per byte of the file (but at least
+#: :data:`MIN_SCAN_BUDGET` bytes): bag chunks compress a few times (bz2, lz4), so a chunk
+#: claiming more is damage, and the scan's time and memory stay proportional to the file.
+MAX_EXPANSION = 100
+MIN_SCAN_BUDGET = 16 << 20
 
 
 class _Damaged(Exception):
@@ -78,16 +88,29 @@ def _topic(fields: Dict[str, bytes]) -> str:
     return fields.get("topic", b"?").decode("utf-8", "replace")
 
 
-def _decompress(compression: str, data: bytes) -> bytes:
+def _declared_size(fields: Dict[str, bytes]) -> int:
+    value = fields.get("size")
+    if value is None or len(value) != 4:
+        raise _Damaged("chunk without a valid size field")
+    return struct.unpack("<I", value)[0]
+
+
+def _decompress(compression: str, data: bytes, declared: int) -> bytes:
+    """The chunk's records, at most ``declared`` bytes (its header's uncompressed size):
+    _Damaged where the data decompresses to another size."""
     if compression == "none":
-        return data
-    if compression == "bz2":
-        out = bz2.BZ2Decompressor().decompress(data, max_length=_MAX_CHUNK_BYTES)
-        return out
-    if compression == "lz4":
-        from lz4.frame import decompress  # rosbags depends on lz4
-        return decompress(data)
-    raise _Damaged(f"unknown chunk compression {compression!r}")
+        out = data
+    elif compression == "bz2":
+        out = bz2.BZ2Decompressor().decompress(data, max_length=declared + 1)
+    elif compression == "lz4":
+        from lz4.frame import LZ4FrameDecompressor  # rosbags depends on lz4
+        out = LZ4FrameDecompressor().decompress(data, max_length=declared + 1)
+    else:
+        raise _Damaged(f"unknown chunk compression {compression!r}")
+    if len(out) != declared:
+        raise _Damaged(f"decompresses to {'more' if len(out) > declared else len(out)} "
+                       f"{'than' if len(out) > declared else 'bytes, not'} its declared {declared} bytes")
+    return out
 
 
 def _scan_chunk(data: bytes, topics: Dict[int, str], counts: Counter) -> Optional[str]:
@@ -103,6 +126,8 @@ def _scan_chunk(data: bytes, topics: Dict[int, str], counts: Counter) -> Optiona
             elif op == _OP_MSGDATA:
                 conn = _conn_id(fields)
                 counts[topics.get(conn, f"connection {conn}")] += 1
+            elif op is None:
+                raise _Damaged("record without an op field")
         except (_Damaged, struct.error) as err:
             return f"its record at offset {at} is damaged ({err})"
     return None
@@ -119,6 +144,7 @@ def _scan(src: BinaryIO, size: int) -> dict:
         return {"messages": {}, "bytes_scanned": 0, "file_size": size, "complete": False,
                 "problem": "not a ROS 1 (v2.0) bag: bad file magic", "magic": magic[:16]}
     good = src.tell()
+    budget = max(MIN_SCAN_BUDGET, MAX_EXPANSION * size)  # bytes the scan may still decompress
     while src.tell() < size:
         try:
             fields, data = _read_record(src)
@@ -129,9 +155,16 @@ def _scan(src: BinaryIO, size: int) -> dict:
         try:
             op = _op(fields)
             if op == _OP_CHUNK:
+                declared = _declared_size(fields)
+                if declared > min(budget, MAX_CHUNK_BYTES):
+                    raise _Damaged(
+                        f"chunk declares {declared} uncompressed bytes, more than the scan allows "
+                        f"({min(budget, MAX_CHUNK_BYTES)} left: at most {MAX_EXPANSION} x the "
+                        f"{size}-byte file, {MAX_CHUNK_BYTES} per chunk)")
+                budget -= declared
                 try:
                     compression = fields.get("compression", b"none").decode("ascii")
-                    raw = _decompress(compression, data)
+                    raw = _decompress(compression, data, declared)
                 except _Damaged:
                     raise
                 except Exception as err:  # corrupt compressed data, a missing lz4 ...
