@@ -402,7 +402,7 @@ def test_ratemap_cli_on_a_scenario(tmp_path, capsys):
 
 
 @pytest.mark.parametrize("argv, message", [
-    (["--cells", "0,5000"], "outside"), (["--n-cells", "0"], "--n-cells"), (["--bin-size", "0"], "bin_size"),
+    (["--cells", "0,5000"], "outside"), (["--n-cells", "0"], "--n-cells"), (["--bin-size", "0"], "--bin-size"),
     (["--cells", "1", "--n-cells", "2"], "either"),
 ])
 def test_ratemap_cli_rejects_bad_options(tmp_path, capsys, argv, message):

@@ -5,9 +5,10 @@
 - :func:`unique_run_names`: a run name per log, unique within the invocation (compared without
   regard to case, for case-insensitive file systems): the log's own name (bag stem, CSV run
   name) where that is unique, else with as many parent folder names prefixed (``a_r``,
-  ``b_r``) as it takes, else a ``-2``, ``-3`` suffix.  Names are safe as folder names: bytes
-  that are not UTF-8 become ``_xNN``, path separators and control characters ``_``, and a
-  leading dot ``_``.
+  ``b_r``) as it takes, up to :data:`MAX_PARENT_FOLDERS` (3), else (the same folders above
+  them, or more needed) a ``-2``, ``-3`` suffix, so a name never carries a whole path.
+  Names are safe as folder names: bytes that are not UTF-8 become ``_xNN``, path separators
+  and control characters ``_``, and a leading dot ``_``.
 - :class:`RunRecord`: one input's outcome ("ok", "failed" with the reason, or "skipped" after
   ``--fail-fast``), written to ``runs.json`` by :func:`runs_document`.
 """
@@ -73,6 +74,24 @@ def _bags_in(folder: Path) -> List[Path]:
             or (e.is_file() and e.suffix in (".db3", ".mcap"))]
 
 
+def _skipped_subfolders(folder: Path, taken: Sequence[Path], dvl_suffix: str) -> List[str]:
+    """Notes on the subfolders of a replayed folder that hold logs of their own (bags, CSV
+    runs): a folder is replayed one level deep, so they are not replayed, and said so."""
+    notes = []
+    try:
+        subs = sorted(e for e in folder.iterdir() if e.is_dir() and e not in taken)
+    except OSError:
+        return notes
+    for sub in subs:
+        logs = _bags_in(sub) or sorted(sub.glob(f"*{dvl_suffix}"))
+        if logs:
+            notes.append(f"{display_path(sub)}: a subfolder holding {len(logs)} log(s) "
+                         f"({', '.join(display_path(x.name) for x in logs[:3])}"
+                         f"{', ...' if len(logs) > 3 else ''}) was not replayed (a folder is "
+                         "replayed one level deep): name it to replay it too")
+    return notes
+
+
 def expand_inputs(items: Sequence[str], dvl_suffix: str, heading_suffix: str,
                   run: Optional[str] = None) -> Tuple[List[Path], List[str]]:
     """Paths of the logs named by ``items``, each log once, and notes on what was merged.
@@ -82,21 +101,26 @@ def expand_inputs(items: Sequence[str], dvl_suffix: str, heading_suffix: str,
     is one log); another folder, without ``run``, its CSV runs (``*<dvl_suffix>``, sorted), or
     itself if it has none (the reader then says why).  A folder named ``*.bag`` is kept as
     given (the reader reads it as a ROS 2 bag or says it is none).
-    A log named twice (also as the heading file of a CSV pair) is replayed once.
+    A log named twice (also as the heading file of a CSV pair) is replayed once.  Subfolders
+    of a folder that hold logs of their own are not replayed; a note names each.
     """
     paths: List[Path] = []
+    notes: List[str] = []
     for item in items:
         p = Path(item)
         bags = _bags_in(p) if p.is_dir() and p.suffix != ".bag" else []
         if bags:
             paths += bags
+            notes += _skipped_subfolders(p, bags, dvl_suffix)
         elif p.is_dir() and p.suffix != ".bag" and not run:
             runs = sorted(p.glob(f"*{dvl_suffix}"))
             paths += runs if runs else [p]
+            if runs:
+                notes += _skipped_subfolders(p, runs, dvl_suffix)
         else:
             paths.append(p)
     seen = {}
-    out, notes = [], []
+    out = []
     for p in paths:
         key = p
         csv_run = _csv_run(p, (heading_suffix,)) if p.suffix == ".csv" else None
@@ -154,6 +178,23 @@ def _parents(path: Path) -> List[str]:
     return [p.name for p in path.parents if p.name]
 
 
+#: A run name carries at most this many parent folder names (then it is numbered instead).
+MAX_PARENT_FOLDERS = 3
+
+
+def _parents_tell_apart(group, extend, depth, parents, bases) -> bool:
+    """Whether prefixing up to MAX_PARENT_FOLDERS parent folders to the names ``extend`` of a
+    clashing ``group`` can make the group's names differ."""
+    for d in range(1, MAX_PARENT_FOLDERS + 1):
+        names = set()
+        for i in group:
+            k = min(max(depth[i], d) if i in extend else depth[i], len(parents[i]))
+            names.add("_".join(list(reversed(parents[i][:k])) + [bases[i]]).casefold())
+        if len(names) == len(group):
+            return True
+    return False
+
+
 def unique_run_names(paths: Sequence[Path], bases: Sequence[str]) -> List[str]:
     """A unique, folder-safe run name per path (see the module docstring).
 
@@ -179,12 +220,14 @@ def unique_run_names(paths: Sequence[Path], bases: Sequence[str]) -> List[str]:
         for group in clashes:
             low = min(depth[i] for i in group)
             extend = [i for i in group if depth[i] > low] or group
+            if not _parents_tell_apart(group, extend, depth, parents, bases):
+                continue  # the same folders above them (run.bag and run/ side by side): numbered
             for i in extend:
-                if depth[i] < len(parents[i]):
+                if depth[i] < min(len(parents[i]), MAX_PARENT_FOLDERS):
                     depth[i] += 1
                     names[i] = name(i)
                     progressed = True
-        if not progressed:  # no parent folders left to tell them apart: number them
+        if not progressed:  # no parent folders (within MAX_PARENT_FOLDERS) tell them apart: number them
             for group in clashes:
                 for k, i in enumerate(group[1:], start=2):
                     names[i] = f"{names[i]}-{k}"

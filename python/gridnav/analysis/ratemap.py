@@ -126,11 +126,15 @@ def bin_size_range(width: float, height: float) -> Tuple[float, float]:
     return 1.0 / u, longest / 2.0
 
 
-def check_bin_size(bin_size: float, width: float, height: float, name: str = "bin_size") -> float:
+def check_bin_size(bin_size: float, width: float, height: float, name: str = "bin_size",
+                   allow_static: bool = False) -> float:
     """``bin_size`` (m) if it lies within :func:`bin_size_range` of the extent, else ValueError
-    naming ``name``, the accepted range and the extent."""
+    naming ``name``, the accepted range and the extent. An extent of no size (positions that
+    do not move) is an error unless allow_static (then any bin size: the map is one bin)."""
     lo, hi = bin_size_range(width, height)
     if not hi > 0:
+        if allow_static:
+            return bin_size
         raise ValueError(f"{name}: the positions span {width:.3g} m x {height:.3g} m (the run does not move), "
                          "so there is no rate map to draw")
     if not lo <= bin_size <= hi:
@@ -150,7 +154,8 @@ def rate_map(position: ArrayLike, activity: ArrayLike, dt: Union[None, float, Ar
     dt: seconds each sample stands for: a scalar, (n,) (>= 0, finite), or None (weight 1 per
         sample, occupancy in samples; for a constant sampling rate the map is the same).
     bin_size: side of the square bins, metres, > 0, within :func:`bin_size_range` of the extent
-        (at most :data:`MAX_BINS` bins, at least 2 along the longer side).
+        (at most :data:`MAX_BINS` bins, at least 2 along the longer side; any, for positions
+        that do not move: one bin).
     smoothing: standard deviation of the Gaussian kernel, metres, >= 0 (0: no smoothing). The
         kernel is truncated at 4 standard deviations.
     extent: (xmin, xmax, ymin, ymax) metres, xmax > xmin, ymax > ymin; default: the extent of
@@ -198,7 +203,7 @@ def rate_map(position: ArrayLike, activity: ArrayLike, dt: Union[None, float, Ar
     if extent is None:
         lo, hi = pos.min(axis=0), pos.max(axis=0)
         span = hi - lo
-        check_bin_size(bin_size, float(span[0]), float(span[1]))
+        check_bin_size(bin_size, float(span[0]), float(span[1]), allow_static=True)
         xmin, xmax, ymin, ymax = lo[0], max(hi[0], lo[0] + bin_size), lo[1], max(hi[1], lo[1] + bin_size)
     else:
         ext = np.asarray(extent, dtype=float)

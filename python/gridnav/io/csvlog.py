@@ -437,8 +437,34 @@ class _Table:
             line = self.rows[int(bad[0])][0]
             raise LogReadError(f"{self.role} file {self.path} line {line}: time column "
                                f"{column!r} is not finite")
+        self._check_exponent_times(t, column, unit)
         self._check_time_unit(t, column, unit)
         return t
+
+    def _check_exponent_times(self, t: np.ndarray, column: str, unit: str) -> None:
+        """LogReadError for times written in exponent notation (``1.745022e+09``, as spreadsheets
+        export them) with too few digits to tell the rows apart: rows that share a stamp with
+        the row before (parsed exactly otherwise)."""
+        idx = self.header.index(column)
+        exponent = [k for k, (_, row) in enumerate(self.rows) if "e" in row[idx].strip().lower()]
+        if not exponent or len(t) < 2:
+            return
+        repeated = int(np.count_nonzero(np.diff(t) == 0))
+        if repeated == 0:
+            return
+        line, row = self.rows[exponent[0]]
+        cell = row[idx].strip()
+        mantissa, _, power = cell.lower().partition("e")
+        digits = len(mantissa.split(".", 1)[1]) if "." in mantissa else 0
+        try:
+            resolution = f", a resolution of {10.0 ** (int(power) - digits):g} {unit}"
+        except ValueError:
+            resolution = ""
+        raise LogReadError(
+            f"{self.role} file {self.path} column {column!r}: times in exponent notation (line {line}: "
+            f"{cell!r}) keep {digits + 1} significant digits{resolution}, too few to tell the rows apart: "
+            f"{repeated} of {len(t)} rows share their stamp with the row before; export the times with "
+            "all their digits (plain decimals, e.g. 1745022366.125)")
 
     def _check_time_unit(self, t: np.ndarray, column: str, unit: str) -> None:
         """LogReadError for a time column whose unit is plainly not the mapping's (stamps past

@@ -118,6 +118,36 @@ class Ros2Bag:
         self.reader = reader
         if self.storage is None:
             self.storage = self._metadata_storage()
+        if target.is_dir():
+            try:
+                self._check_storage_types()
+            except BaseException:
+                reader.close()
+                raise
+
+    def _check_storage_types(self) -> None:
+        """LogReadError where a .db3 storage file records a topic under another type than
+        metadata.yaml (rosbags then finds no message of the metadata's type on it)."""
+        import sqlite3
+        listed: Dict[str, set] = {}
+        for conn in self.reader.connections:
+            listed.setdefault(conn.topic, set()).add(conn.msgtype)
+        for db in (f for f in storage_files(self.path) if f.suffix == ".db3"):
+            try:
+                con = sqlite3.connect(f"file:{db}?mode=ro", uri=True)
+                try:
+                    rows = con.execute("SELECT name, type FROM topics").fetchall()
+                finally:
+                    con.close()
+            except sqlite3.Error:
+                continue  # reading reports what is wrong with the file
+            for name, kind in rows:
+                if name in listed and kind not in listed[name]:
+                    raise LogReadError(
+                        f"{self.path}: topic {name}: its storage file {db.name} holds messages of type "
+                        f"{kind}, but metadata.yaml says {', '.join(sorted(listed[name]))}; `ros2 bag "
+                        "reindex` (ROS 2) rebuilds metadata.yaml from the storage, or read the storage "
+                        f"file {db.name} on its own")
 
     # -- opening --------------------------------------------------------------------------
 
