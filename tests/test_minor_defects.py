@@ -88,3 +88,23 @@ def test_a_bag_and_a_ros2_bag_of_one_name_side_by_side_get_short_names(log, tmp_
     assert cli.main(["replay", str(logs), "-o", str(out)] + FAST) == 0
     names = [r["name"] for r in json.loads((out / "runs.json").read_text())["runs"]]
     assert sorted(names) == ["run", "run-2"], names
+
+
+def test_a_fix_std_whose_square_overflows_is_skipped_with_a_warning_not_a_numpy_warning(tmp_path):
+    import dataclasses
+    import warnings
+
+    from gridnav.io import load_mapping
+    folder = tmp_path / "h"
+    folder.mkdir()
+    t = np.arange(0, 10, 0.1)
+    (folder / "r_dvl.csv").write_text("time,vx,vy,vz\n" + "".join(f"{x:.3f},0.1,0,0\n" for x in t))
+    (folder / "r_ahrs.csv").write_text("time,yaw\n" + "".join(f"{x:.3f},0\n" for x in np.arange(0, 10, 0.02)))
+    (folder / "r_fixes.csv").write_text("time,x,y,std\n1,0.1,0,1e200\n2,0.2,0,0.5\n3,0.3,0,1e155\n")
+    mapping = dataclasses.replace(load_mapping("default"), fixes_std_column="std")
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", RuntimeWarning)  # numpy's overflow warning went to stderr
+        log = load_log(folder / "r_dvl.csv", mapping=mapping)
+    assert len(log.fixes) == 1 and np.all(np.isfinite(log.fixes.cov[:, :2, :2]))
+    assert log.report["fixes_std_unbounded_skipped"] == 2
+    assert any("2 fix rows" in w and "carries no information" in w for w in log.report["warnings"])

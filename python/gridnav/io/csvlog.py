@@ -639,6 +639,13 @@ def read_csv_log(dvl_csv, heading_csv, mapping: Union[str, Path, CsvMapping, Non
         report["fixes_nonfinite_skipped"] = skipped
         if skipped:
             report["notes"].append(f"{skipped} fix rows had a non-finite x or y and were skipped")
+        huge = fixes[0].pop("std_skipped")
+        report["fixes_std_unbounded_skipped"] = huge
+        if huge:
+            report.setdefault("warnings", []).append(
+                f"{huge} fix rows of {fixes_csv} have a std (column {mapping.fixes_std_column!r}) whose "
+                "square is not a finite number (above about 1e154 m): such a fix carries no information "
+                "and was skipped; check the column's unit")
     if depth is not None:
         report["depth_file"] = str(depth_csv)
         report["depth_source"] = (f"column {mapping.depth_column!r} ({mapping.depth_unit}, positive "
@@ -646,7 +653,7 @@ def read_csv_log(dvl_csv, heading_csv, mapping: Union[str, Path, CsvMapping, Non
         skipped = depth.pop("skipped")
         if skipped:
             report["notes"].append(f"{skipped} depth rows had a non-finite depth and were skipped")
-    report["warnings"] = [w for tab in tables for w in tab.warnings]
+    report["warnings"] = [w for tab in tables for w in tab.warnings] + report.get("warnings", [])
     if dropped:
         report["notes"].append(f"{dropped} heading rows had a non-finite heading and were dropped")
     return assemble_log(dvl, imu, truth, name, report, dvl_gap_threshold=dvl_gap_threshold,
@@ -744,14 +751,19 @@ def _fixes_arrays(table: _Table, mapping: CsvMapping, frames: fr.FrameConfig) ->
     else:
         std = np.full(k, float(mapping.fixes_std))
         default = np.zeros(k, dtype=bool)
+    with np.errstate(over="ignore"):  # a std whose square overflows says the fix carries nothing
+        var = std ** 2
+    unbounded = ~np.isfinite(var)
+    std = np.where(unbounded, 1.0, std)
     cov = (std ** 2)[:, None, None] * np.eye(3)
     no_z = ~np.isfinite(xyz[:, 2])
     cov[no_z, 2, :] = np.nan
     cov[no_z, :, 2] = np.nan
-    keep = np.all(np.isfinite(xyz[:, :2]), axis=1)
+    finite = np.all(np.isfinite(xyz[:, :2]), axis=1)
+    keep = finite & ~unbounded
     return {"t": t[keep], "xyz": xyz[keep], "cov": cov[keep], "fix_source": table.path.name,
-            "default_count": int(np.count_nonzero(default & keep)), "skipped": int(np.count_nonzero(~keep)),
-            **table.where(keep)}
+            "default_count": int(np.count_nonzero(default & keep)), "skipped": int(np.count_nonzero(~finite)),
+            "std_skipped": int(np.count_nonzero(unbounded & finite)), **table.where(keep)}
 
 
 def _depth_arrays(table: _Table, mapping: CsvMapping) -> dict:
