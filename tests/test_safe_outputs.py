@@ -113,7 +113,9 @@ def test_gridnav_like_names_without_manifest_or_marker_are_refused(tmp_path):
 def test_an_older_gridnav_output_with_its_marker_is_replaced_with_a_warning(bag, tmp_path, capsys):
     old = tmp_path / "old"
     (old / "run").mkdir(parents=True)
-    for name in (MARKER, "metrics.json", "report.md", "run/trajectory.csv", "run/run_errors.png", "run/" + MARKER):
+    (old / "ratemaps").mkdir()  # an older demo's rate maps
+    for name in (MARKER, "metrics.json", "report.md", "run/trajectory.csv", "run/run_errors.png", "run/" + MARKER,
+                 "ratemaps/circle_ratemaps.png", "ratemaps/modules_scores.json"):
         (old / name).write_text("x")
     assert check_output_folder(old) == old
     assert cli.main(["replay", str(bag), "-o", str(old)] + FAST) == 0

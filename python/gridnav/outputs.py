@@ -48,12 +48,12 @@ MARKER = ".gridnav-output"
 #: (size, SHA-256) and its subfolders (:func:`write_manifest`).
 MANIFEST = ".gridnav-manifest.json"
 MANIFEST_FORMAT = "gridnav-output-manifest/1"
-#: Names of the files gridnav writes into an output folder (an older output without the marker
-#: is recognised by these).
+#: Names of the files gridnav writes into an output folder (an output of a gridnav older than
+#: the manifest, with the marker, is replaced only if it holds nothing else).
 GRIDNAV_FILES = ("metrics.json", "report.md", "trajectory.csv", "fixes.csv", "summary.json", "runs.json",
                  "*_trajectories.png", "*_errors.png", "*_differences.png", "*_activity.png",
                  "*_activity.gif", "*_fusion.png", "grid.tum", "ekf.tum", "dead_reckoning.tum",
-                 "reference.tum", MARKER)
+                 "reference.tum", "*_ratemaps.png", "*_scores.json", MARKER)
 
 
 class OutputError(OSError):
