@@ -138,3 +138,17 @@ def test_simulate_and_ratemap_refuse_an_output_that_holds_their_input(tmp_path, 
     assert cli.main(["ratemap", str(scenario), "-o", str(folder), "-q"]) == 2
     assert "holds the input" in capsys.readouterr().err
     assert sorted(p.name for p in folder.iterdir()) == ["my.toml"]
+
+
+@pytest.mark.parametrize("command", ["sweep", "tune"])
+def test_sweep_and_tune_refuse_a_folder_that_holds_their_logs(bag, tmp_path, capsys, command):
+    from gridnav.sweep import SWEEP_MARKER
+    logs = tmp_path / "logs"
+    logs.mkdir()
+    shutil.copyfile(bag, logs / "a.bag")
+    (logs / SWEEP_MARKER).touch()  # a sweep folder the user then put a log into
+    extra = ["--grid", "sigma=0.1,0.2"] if command == "sweep" else ["--range", "sigma=0.1:0.2"]
+    assert cli.main([command, str(logs / "a.bag"), "-o", str(logs), "-q", "--no-cache", "--workers", "1"]
+                    + extra) == 2
+    assert "holds the input" in capsys.readouterr().err
+    assert sorted(p.name for p in logs.iterdir()) == sorted(["a.bag", SWEEP_MARKER])

@@ -559,10 +559,22 @@ def _sweep_inputs(args):
     return specs, per_log, grid, fixed
 
 
+def _sweep_output_outside_inputs(args, specs) -> None:
+    """A sweep or tune folder must neither hold nor lie inside the logs, sweep file or scenario
+    files it reads (gridnav.outputs.check_inputs_outside), checked before any task runs."""
+    from .outputs import OutputError, check_inputs_outside
+    inputs = [s.path for s in specs if getattr(s, "path", None)] + _inputs(args, "logs", "config", "scenario")
+    try:
+        check_inputs_outside(args.output, inputs)
+    except OutputError as err:
+        raise OutputError(f"-o/--output: {err}") from None
+
+
 def cmd_sweep(args) -> int:
     from . import sweep
     from .outputs import display_path
     specs, per_log, grid, fixed = _sweep_inputs(args)
+    _sweep_output_outside_inputs(args, specs)
     if args.heatmap:
         pair = [p.strip() for p in args.heatmap.split(",")]
         if len(pair) != 2 or any(p not in grid for p in pair):
@@ -608,6 +620,7 @@ def cmd_tune(args) -> int:
     from . import sweep, tune
     from .outputs import display_path
     specs, per_log, grid, fixed = _sweep_inputs(args)
+    _sweep_output_outside_inputs(args, specs)
     if grid:
         raise ValueError("tune searches --range NAME=LO:HI; a [grid] belongs to gridnav sweep")
     if args.estimator not in sweep.ESTIMATORS:
