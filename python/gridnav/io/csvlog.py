@@ -461,8 +461,34 @@ class _Table:
             line = self.rows[int(bad[0])][0]
             raise LogReadError(f"{self.role} file {self.path} line {line}: time column "
                                f"{column!r} is not finite")
+        self._check_exponent_times(t, column, unit)
         self._check_time_unit(t, column, unit)
         return t
+
+    def _check_exponent_times(self, t: np.ndarray, column: str, unit: str) -> None:
+        """LogReadError for times written in exponent notation (``1.745022e+09``, as spreadsheets
+        export them) with too few digits to tell the rows apart: rows that share a stamp with
+        the row before (parsed exactly otherwise)."""
+        idx = self.header.index(column)
+        exponent = [k for k, (_, row) in enumerate(self.rows) if "e" in row[idx].strip().lower()]
+        if not exponent or len(t) < 2:
+            return
+        repeated = int(np.count_nonzero(np.diff(t) == 0))
+        if repeated == 0:
+            return
+        line, row = self.rows[exponent[0]]
+        cell = row[idx].strip()
+        mantissa, _, power = cell.lower().partition("e")
+        digits = len(mantissa.split(".", 1)[1]) if "." in mantissa else 0
+        try:
+            resolution = f", a resolution of {10.0 ** (int(power) - digits):g} {unit}"
+        except ValueError:
+            resolution = ""
+        raise LogReadError(
+            f"{self.role} file {self.path} column {column!r}: times in exponent notation (line {line}: "
+            f"{cell!r}) keep {digits + 1} significant digits{resolution}, too few to tell the rows apart: "
+            f"{repeated} of {len(t)} rows share their stamp with the row before; export the times with "
+            "all their digits (plain decimals, e.g. 1745022366.125)")
 
     def _check_time_unit(self, t: np.ndarray, column: str, unit: str) -> None:
         """LogReadError for a time column whose unit is plainly not the mapping's (stamps past
@@ -607,17 +633,17 @@ def read_csv_log(dvl_csv, heading_csv, mapping: Union[str, Path, CsvMapping, Non
     dvl_table.require(mapping.dvl_columns(), mapping, "optional DVL fields")
     heading_table = _Table(heading_path, "heading")
     heading_table.require(mapping.heading_columns(), mapping, "heading")
-    skipped = {"dvl": dvl_table.select_source(mapping.dvl_source_column, mapping.dvl_source, "dvl"),
-               "heading": heading_table.select_source(mapping.heading_source_column, mapping.heading_source,
-                                                      "heading")}
+    source_skipped = {"dvl": dvl_table.select_source(mapping.dvl_source_column, mapping.dvl_source, "dvl"),
+                      "heading": heading_table.select_source(mapping.heading_source_column, mapping.heading_source,
+                                                             "heading")}
 
     dvl = _dvl_arrays(dvl_table, mapping, frames)
     imu, dropped = _heading_arrays(heading_table, mapping, frames)
     if imu is None:
         raise LogReadError(f"heading file {heading_path}: no row has a finite heading in column "
                            f"{mapping.heading_column!r} ({len(heading_table.rows)} rows read)")
-    counts = {str(dvl_path): len(dvl_table.rows) + skipped["dvl"],
-              str(heading_path): len(heading_table.rows) + skipped["heading"]}
+    counts = {str(dvl_path): len(dvl_table.rows) + source_skipped["dvl"],
+              str(heading_path): len(heading_table.rows) + source_skipped["heading"]}
     tables = [dvl_table, heading_table]
     truth = None
     if reference_csv is not None:
@@ -656,6 +682,13 @@ def read_csv_log(dvl_csv, heading_csv, mapping: Union[str, Path, CsvMapping, Non
         report["fixes_nonfinite_skipped"] = skipped
         if skipped:
             report["notes"].append(f"{skipped} fix rows had a non-finite x or y and were skipped")
+        huge = fixes[0].pop("std_skipped")
+        report["fixes_std_unbounded_skipped"] = huge
+        if huge:
+            report.setdefault("warnings", []).append(
+                f"{huge} fix rows of {fixes_csv} have a std (column {mapping.fixes_std_column!r}) whose "
+                "square is not a finite number (above about 1e154 m): such a fix carries no information "
+                "and was skipped; check the column's unit")
     if depth is not None:
         report["depth_file"] = str(depth_csv)
         report["depth_source"] = (f"column {mapping.depth_column!r} ({mapping.depth_unit}, positive "
@@ -664,14 +697,14 @@ def read_csv_log(dvl_csv, heading_csv, mapping: Union[str, Path, CsvMapping, Non
         report["depth_implausible_skipped"] = depth.pop("implausible")
         if skipped:
             report["notes"].append(f"{skipped} depth rows had a non-finite depth and were skipped")
-    report["warnings"] = [w for tab in tables for w in tab.warnings]
+    report["warnings"] = [w for tab in tables for w in tab.warnings] + report.get("warnings", [])
     for section, column, value in (("dvl", mapping.dvl_source_column, mapping.dvl_source),
                                    ("heading", mapping.heading_source_column, mapping.heading_source)):
         if column and value:
             report[f"{section}_source"] = value
-            report[f"{section}_other_sources_skipped"] = skipped[section]
-            if skipped[section]:
-                report["notes"].append(f"{section} file: {skipped[section]} rows of another source than "
+            report[f"{section}_other_sources_skipped"] = source_skipped[section]
+            if source_skipped[section]:
+                report["notes"].append(f"{section} file: {source_skipped[section]} rows of another source than "
                                        f"{value!r} (column {column!r}) were skipped")
     if dropped:
         report["notes"].append(f"{dropped} heading rows had a non-finite heading and were dropped")
@@ -777,14 +810,19 @@ def _fixes_arrays(table: _Table, mapping: CsvMapping, frames: fr.FrameConfig) ->
     else:
         std = np.full(k, float(mapping.fixes_std))
         default = np.zeros(k, dtype=bool)
+    with np.errstate(over="ignore"):  # a std whose square overflows says the fix carries nothing
+        var = std ** 2
+    unbounded = ~np.isfinite(var)
+    std = np.where(unbounded, 1.0, std)
     cov = (std ** 2)[:, None, None] * np.eye(3)
     no_z = ~np.isfinite(xyz[:, 2])
     cov[no_z, 2, :] = np.nan
     cov[no_z, :, 2] = np.nan
-    keep = np.all(np.isfinite(xyz[:, :2]), axis=1)
+    finite = np.all(np.isfinite(xyz[:, :2]), axis=1)
+    keep = finite & ~unbounded
     return {"t": t[keep], "xyz": xyz[keep], "cov": cov[keep], "fix_source": table.path.name,
-            "default_count": int(np.count_nonzero(default & keep)), "skipped": int(np.count_nonzero(~keep)),
-            **table.where(keep)}
+            "default_count": int(np.count_nonzero(default & keep)), "skipped": int(np.count_nonzero(~finite)),
+            "std_skipped": int(np.count_nonzero(unbounded & finite)), **table.where(keep)}
 
 
 def _depth_arrays(table: _Table, mapping: CsvMapping) -> dict:
