@@ -257,3 +257,21 @@ def test_a_csv_source_column_refuses_two_sensors_and_picks_one(tmp_path):
                      dataclasses.replace(mapping, heading_source="imu_c"))
     with pytest.raises(ValueError, match=r"\[dvl\] source \('x'\) .* source_column, which is not set"):
         CsvMapping(dvl_source="x")
+
+
+def test_a_csv_source_column_counts_stay_right_beside_a_depth_file(tmp_path):
+    # The depth file's own skip count once replaced the per-source counts (a TypeError on report).
+    from gridnav.io import CsvMapping
+    t = 1000.0 + np.arange(200) * 0.01
+    with open(tmp_path / "r_ahrs.csv", "w") as f:
+        f.write("time,yaw,sensor\n" + "".join(f"{float(a)!r},0.1,{'imu_b' if k % 2 else 'imu_a'}\n"
+                                               for k, a in enumerate(t)))
+    with open(tmp_path / "r_dvl.csv", "w") as f:
+        f.write("time,vx,vy,vz\n" + "".join(f"{1000.0 + 0.1 * k!r},0.3,0.0,0.0\n" for k in range(20)))
+    with open(tmp_path / "r_depth.csv", "w") as f:
+        f.write("time,depth\n" + "".join(f"{1000.0 + 0.1 * k!r},{'nan' if k == 3 else '2.0'}\n" for k in range(20)))
+    mapping = CsvMapping(heading_source_column="sensor", heading_source="imu_a")
+    log = read_csv_log(tmp_path / "r_dvl.csv", tmp_path / "r_ahrs.csv", mapping, depth_csv=tmp_path / "r_depth.csv")
+    assert log.report["heading_other_sources_skipped"] == 100
+    assert len(log.depth) == 19
+    assert any("1 depth rows had a non-finite depth" in n for n in log.report["notes"])
