@@ -117,6 +117,8 @@ class EstimatorConfig:
     grid_process_noise: float = 0.05
     fix_delay_window_s: float = 3.0
     default_depth_std: float = 0.02
+    depth_rejection_threshold: float = 5.0
+    depth_recovery_count: int = 5
     fusion: bool = True
     heading_offset_std: float = math.radians(30.0)
     heading_offset_random_walk: float = math.radians(0.1)
@@ -138,7 +140,7 @@ class EstimatorConfig:
             check_field_type(f.name, getattr(self, f.name))
         for name in ("default_dvl_std", "default_yaw_std", "default_yaw_rate_std", "max_gap_s", "gap_speed_std",
                      "max_imu_gap_s", "max_latency_s", "max_speed_mps", "fix_rejection_threshold",
-                     "default_depth_std", "heading_offset_std"):
+                     "default_depth_std", "depth_rejection_threshold", "heading_offset_std"):
             value = getattr(self, name)
             if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
                 raise ValueError(f"{name} must be a finite number > 0, got {value!r}")
@@ -394,7 +396,8 @@ def run_log(log: SensorLog, config: Optional[EstimatorConfig] = None, n_snapshot
     n_snapshots activity snapshots are taken at evenly spaced DVL stamps.  progress(fraction) is
     called between pieces of the replay.  smooth: also run the fixed-interval RTS smoother over
     the fusion's recorded history (smoothed_xy, smoothed_cov; gridnav.smoother); needs the
-    fusion (ValueError when config.fusion is off)."""
+    fusion (ValueError when config.fusion is off).  ValueError where more than half of the valid
+    DVL samples exceed ``max_speed_mps`` (:func:`gridnav.io.velocity_units.speed_limit_findings`)."""
     if smooth and config is not None and not config.fusion:
         raise ValueError("smooth=True needs the grid-Kalman fusion (config.fusion = True): the smoother runs "
                          "over its history")
@@ -404,6 +407,10 @@ def run_log(log: SensorLog, config: Optional[EstimatorConfig] = None, n_snapshot
     imu, dvl, fixes, depth = log.imu, log.dvl, log.fixes, log.depth
     if len(dvl) == 0:
         raise ValueError(f"log {log.name!r} has no DVL samples")
+    from .io.velocity_units import speed_limit_findings  # (gridnav.io imports rosbags)
+    error, _ = speed_limit_findings(dvl.v_body, dvl.valid, est.config.max_speed_mps, log.name)
+    if error is not None:  # most samples over the limit: a (nearly) still track, never silently
+        raise ValueError(error)
     if len(imu) == 0:
         raise ValueError(f"log {log.name!r} has no heading samples")
     fix_t = fixes.t if fixes is not None else np.zeros(0)
