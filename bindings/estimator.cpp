@@ -101,6 +101,7 @@ py::typing::Dict<py::str, py::int_> counters_dict(const EstimatorCounters& c) {
   d["fusion_fixes_accepted"] = c.fusion_fixes_accepted;
   d["fusion_fixes_rejected"] = c.fusion_fixes_rejected;
   d["fusion_recoveries"] = c.fusion_recoveries;
+  d["fusion_alignments"] = c.fusion_alignments;
   d["depth_received"] = c.depth_received;
   d["depth_rejected"] = c.depth_rejected;
   d["reruns"] = c.reruns;
@@ -534,6 +535,19 @@ builds one and documents every field).  Validated when the estimator is built.)d
           "heading_offset_random_walk",
           [](const EstimatorParams& p) { return p.fusion_params.heading_offset_random_walk; },
           [](EstimatorParams& p, double v) { p.fusion_params.heading_offset_random_walk = v; })
+      .def_property(
+          "heading_offset_random_walk_max",
+          [](const EstimatorParams& p) { return p.fusion_params.heading_offset_random_walk_max; },
+          [](EstimatorParams& p, double v) { p.fusion_params.heading_offset_random_walk_max = v; })
+      .def_property(
+          "align", [](const EstimatorParams& p) { return p.fusion_params.align; },
+          [](EstimatorParams& p, bool v) { p.fusion_params.align = v; })
+      .def_property(
+          "align_heading_std", [](const EstimatorParams& p) { return p.fusion_params.align_heading_std; },
+          [](EstimatorParams& p, double v) { p.fusion_params.align_heading_std = v; })
+      .def_property(
+          "align_scale", [](const EstimatorParams& p) { return p.fusion_params.align_scale; },
+          [](EstimatorParams& p, bool v) { p.fusion_params.align_scale = v; })
       .def_property(
           "dvl_scale_random_walk", [](const EstimatorParams& p) { return p.fusion_params.dvl_scale_random_walk; },
           [](EstimatorParams& p, double v) { p.fusion_params.dvl_scale_random_walk = v; })

@@ -18,6 +18,7 @@ add_library(gridnav_core STATIC
   src/estimator/grid_kalman_fusion.cpp
   src/estimator/grid_cell_estimate.cpp
   src/estimator/heading_buffer.cpp
+  src/estimator/procrustes.cpp
   src/estimator/streaming_estimator.cpp
   src/estimator/velocity_integrator.cpp
   src/estimator/vertical_channel.cpp

@@ -48,6 +48,10 @@ FIELD_TYPES = {
     "fusion": ("bool", "true or false"),
     "heading_offset_std": ("float", "a number > 0 (rad)"),
     "heading_offset_random_walk": ("float", "a number >= 0 (rad/sqrt(s))"),
+    "heading_offset_random_walk_max": ("float", "a number >= heading_offset_random_walk (rad/sqrt(s))"),
+    "align": ("bool", "true or false"),
+    "align_heading_std": ("float", "a number in (0, pi] (rad)"),
+    "align_scale": ("bool", "true or false"),
     "dvl_scale_random_walk": ("float", "a number >= 0 (1/sqrt(s))"),
     "record_cells": ("cells", "a list of cell indices (integers in [0, nx * ny * modules))"),
     "modules": ("modules", "an integer in [1, 12] (how many modules; 5 already decode beyond 5 km) or a "

@@ -120,6 +120,10 @@ class EstimatorConfig:
     fusion: bool = True
     heading_offset_std: float = math.radians(30.0)
     heading_offset_random_walk: float = math.radians(0.1)
+    heading_offset_random_walk_max: float = math.radians(3.0)
+    align: bool = True
+    align_heading_std: float = math.radians(5.0)
+    align_scale: bool = False
     dvl_scale_random_walk: float = 0.0
     record_cells: Sequence[int] = ()
     modules: Union[int, Sequence[float]] = 1

@@ -103,13 +103,14 @@ FixGate::Result EkfFeed::add_fix(double t, const Eigen::Vector2d& z, const Eigen
     hold_end_ = t;
   }
   const Eigen::Vector2d y = z - ekf_.state().head<2>();
-  const FixGate::Result result = gate.decide(y, ekf_.covariance().topLeftCorner<2, 2>() + R, R);
+  const Eigen::Vector2d x_pred = ekf_.state().head<2>();
+  const FixGate::Result result = gate.decide(y, ekf_.covariance().topLeftCorner<2, 2>() + R, R, x_pred);
   try {
     if (result.decision == FixDecision::kAccepted) {
       ekf_.update_position(t, z, R);
       if (frozen_) ekf_.zero_velocity(gap_speed_std_ * gap_speed_std_);
     } else if (result.decision == FixDecision::kRecovered) {
-      ekf_.reset_position(z, R);
+      ekf_.reset_position(x_pred + result.correction, result.position_cov);  // re-aligned (eq. 107)
     }
   } catch (const std::invalid_argument&) {
     return FixGate::Result{FixDecision::kNotSeen, result.mahalanobis};

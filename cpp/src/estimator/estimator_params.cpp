@@ -79,6 +79,16 @@ void EstimatorParams::validate() const {
   require_positive(fusion_params.heading_offset_std, "heading_offset_std", "rad");
   require_non_negative(fusion_params.heading_offset_random_walk, "heading_offset_random_walk", "rad/sqrt(s)");
   require_non_negative(fusion_params.dvl_scale_random_walk, "dvl_scale_random_walk", "1/sqrt(s)");
+  if (!(std::isfinite(fusion_params.heading_offset_random_walk_max) &&
+        fusion_params.heading_offset_random_walk_max >= fusion_params.heading_offset_random_walk))
+    throw std::invalid_argument(
+        "heading_offset_random_walk_max must be a finite number >= heading_offset_random_walk (" +
+        fmt(fusion_params.heading_offset_random_walk) + " rad/sqrt(s)), got " +
+        fmt(fusion_params.heading_offset_random_walk_max));
+  if (!(std::isfinite(fusion_params.align_heading_std) && fusion_params.align_heading_std > 0.0 &&
+        fusion_params.align_heading_std <= kPi))
+    throw std::invalid_argument("align_heading_std must be a number in (0, pi] (rad), got " +
+                                fmt(fusion_params.align_heading_std));
   if (!initial_position.allFinite())
     throw std::invalid_argument("initial_position must be 2 finite numbers (m), got (" + fmt(initial_position.x()) +
                                 ", " + fmt(initial_position.y()) + ")");

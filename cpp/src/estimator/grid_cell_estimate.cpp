@@ -75,7 +75,7 @@ FixGate::Result GridCellEstimate::apply_fix(const Eigen::Vector2d& z, const Eige
       covariance(heading_bias_std, dvl_scale_std) + Eigen::Matrix2d::Identity() * open_gap_variance;
   const Eigen::Vector2d y = z - (position() + ahead);
   const Eigen::Matrix2d S = P + R;
-  const FixGate::Result result = gate.decide(y, S, R);
+  const FixGate::Result result = gate.decide(y, S, R, position() + ahead);
   if (result.decision == FixDecision::kAccepted) {
     const Eigen::Matrix2d K = P * S.inverse();
     const Eigen::Matrix2d I_K = Eigen::Matrix2d::Identity() - K;
@@ -84,8 +84,8 @@ FixGate::Result GridCellEstimate::apply_fix(const Eigen::Vector2d& z, const Eige
     cov_.reset(0.5 * (P_after + P_after.transpose()));
     anchored_ = true;
   } else if (result.decision == FixDecision::kRecovered) {
-    move(y);  // re-localize: the fix is all we know
-    cov_.reset(R);
+    move(result.correction);  // re-align: the fitted position of the run's rigid motion (eq. 107)
+    cov_.reset(result.position_cov);
     anchored_ = true;
   }
   return result;

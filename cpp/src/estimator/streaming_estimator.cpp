@@ -304,6 +304,7 @@ void StreamingEstimator::apply_fix(const PositionFix& fix, bool late) {
     record.fusion = r.decision;
     record.fusion_mahalanobis = r.mahalanobis;
     count(r.decision, c.fusion_fixes_accepted, c.fusion_fixes_rejected, c.fusion_recoveries);
+    c.fusion_alignments = static_cast<std::size_t>(core_.fusion->alignments());
   }
   {
     const FixGate::Result r =

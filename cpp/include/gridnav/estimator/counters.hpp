@@ -29,6 +29,7 @@ struct EstimatorCounters {
   std::size_t grid_fixes_accepted = 0, grid_fixes_rejected = 0, grid_recoveries = 0;
   std::size_t ekf_fixes_accepted = 0, ekf_fixes_rejected = 0, ekf_recoveries = 0;
   std::size_t fusion_fixes_accepted = 0, fusion_fixes_rejected = 0, fusion_recoveries = 0;
+  std::size_t fusion_alignments = 0;      ///< the fusion's start by alignment (0 or 1)
   std::size_t depth_received = 0;         ///< add_depth calls
   std::size_t depth_rejected = 0;         ///< non-finite depth samples
   std::size_t reruns = 0;                 ///< times the recent history was re-run for a late sample

@@ -14,17 +14,30 @@
 // estimate does) and psi_o, s absorb theirs; the error state is then reset to zero (the usual
 // error-state reset).  A large prior on psi_o (heading_offset_std, 30 deg by default) means a
 // user who does not know the offset sets nothing: it becomes observable as the vehicle moves.
+// The start without a heading prior (align, the default): until aligned, fixes correct the
+// position only, and the fusion collects them with its dead-reckoned track (the uncorrected
+// integral of the DVL velocity); once a weighted 2-D Procrustes fit (procrustes.hpp, Umeyama
+// 1991: rotation over the whole circle, translation, optionally scale) of that track to the
+// fixes gives the rotation within align_heading_std, psi_o (and s) start from the fit, the
+// position from the fitted track and P from the fit's covariance; then it runs as above.  The
+// offset may wander: its random walk q_psi is adapted by covariance matching on the innovations
+// of the last fixes (never below heading_offset_random_walk^2, never above
+// heading_offset_random_walk_max^2).  A run of rejected fixes that a rigid motion of the track
+// explains (FixGate) re-aligns the fusion: position and heading offset from that fit.
 // Until its first fix the nominal equals the grid-cell estimate (same inputs, no correction):
 // the fusion then copies that network and goes on with its own (so it costs nothing without
 // fixes).  Depth and z are the shared vertical channel's.  Water current is not estimated: a
 // bottom-tracking DVL measures the velocity over ground, which does not depend on it.
-// See docs/model.md, eqs. 77-82.
+// See docs/model.md, eqs. 77-82 and 104-109.
 #pragma once
 
+#include <deque>
 #include <memory>
 #include <optional>
+#include <vector>
 
 #include <Eigen/Core>
+#include <cmath>
 
 #include "gridnav/estimator/fix_gate.hpp"
 #include "gridnav/estimator/grid_cell_estimate.hpp"
@@ -32,13 +45,18 @@
 
 namespace gridnav {
 
-/// Priors and random walks of the fusion (see docs/model.md, eqs. 79 and 82).
+/// Priors, random walks and the start of the fusion (see docs/model.md, eqs. 79, 82 and 104-109).
 struct FusionParams {
-  double heading_offset_std = 30.0 * (kPi / 180.0);         ///< rad, prior std of psi_o (unknown offset)
-  double heading_offset_random_walk = 0.1 * (kPi / 180.0);  ///< rad/sqrt(s): AHRS bias drift
-  double dvl_scale_std = 0.01;                              ///< prior std of s (relative)
-  double dvl_scale_random_walk = 0.0;                       ///< 1/sqrt(s)
-  double initial_position_std = 0.0;                        ///< m, prior std of delta_p per axis
+  double heading_offset_std = 30.0 * (kPi / 180.0);         ///< rad, prior std of psi_o (align = false)
+  double heading_offset_random_walk = 0.1 * (kPi / 180.0);  ///< rad/sqrt(s): AHRS bias drift (the floor)
+  /// rad/sqrt(s): the most the adapted random walk of psi_o may reach (= the floor: not adapted)
+  double heading_offset_random_walk_max = 3.0 * (kPi / 180.0);
+  bool align = true;                               ///< start by aligning the track to the fixes
+  double align_heading_std = 5.0 * (kPi / 180.0);  ///< rad: aligned once the fit's rotation std is below
+  bool align_scale = false;                        ///< the alignment fits a scale too
+  double dvl_scale_std = 0.01;                     ///< prior std of s (relative)
+  double dvl_scale_random_walk = 0.0;              ///< 1/sqrt(s)
+  double initial_position_std = 0.0;               ///< m, prior std of delta_p per axis
 };
 
 class GridKalmanFusion {
@@ -61,7 +79,17 @@ class GridKalmanFusion {
 
   /// Nominal position (m, ENU).
   Eigen::Vector2d position(const GridCellEstimate& mirror) const { return own_ ? own_->position() : mirror.position(); }
-  Eigen::Matrix2d position_covariance() const { return P_.topLeftCorner<2, 2>(); }
+  /// Before the alignment, after the first fix: with the unknown rotation of the travel since the
+  /// last fix (eq. 104).
+  Eigen::Matrix2d position_covariance() const {
+    return P_.topLeftCorner<2, 2>() + Eigen::Matrix2d::Identity() * (travel_ * travel_);
+  }
+  /// The start is done (always true with align = false).
+  bool aligned() const { return aligned_; }
+  /// Times the fusion aligned itself at the start (0 or 1).
+  int alignments() const { return alignments_; }
+  /// The random walk of psi_o in use (rad/sqrt(s)).
+  double heading_offset_random_walk() const { return std::sqrt(q_psi_); }
   double heading_offset() const { return heading_offset_; }
   double heading_offset_var() const { return P_(2, 2); }
   double dvl_scale() const { return scale_; }
@@ -69,17 +97,39 @@ class GridKalmanFusion {
   const Matrix4d& covariance() const { return P_; }
   /// The corrected world velocity of the last interval (m/s), for motion compensation.
   const Eigen::Vector2d& velocity() const { return velocity_; }
-  void stop() { velocity_.setZero(); }
+  void stop() {
+    velocity_.setZero();
+    raw_velocity_.setZero();
+  }
   bool has_own_network() const { return own_.has_value(); }
   const GridCellEstimate* own() const { return own_ ? &*own_ : nullptr; }
 
  private:
+  struct Pair {  // a fix before the alignment, with the dead-reckoned track at its time
+    Eigen::Vector2d q, z;
+    Eigen::Matrix2d R;
+  };
+  struct Matching {  // one fix's covariance matching equation a q = b (eq. 108)
+    double a, b;
+  };
+  void try_alignment();
+  void match_innovation(const Eigen::Vector2d& y, const Eigen::Matrix2d& S, double gate2);
+
   FusionParams params_;
   std::optional<GridCellEstimate> own_;
   Matrix4d P_;
   double heading_offset_ = 0.0, scale_ = 0.0;
   Eigen::Vector2d velocity_ = Eigen::Vector2d::Zero();
   int held_intervals_ = 0;  // intervals the current DVL sample has been held over
+  bool aligned_ = true;
+  int alignments_ = 0;
+  Eigen::Vector2d raw_ = Eigen::Vector2d::Zero();           // uncorrected dead reckoning (m)
+  Eigen::Vector2d raw_velocity_ = Eigen::Vector2d::Zero();  // its last interval's velocity (m/s)
+  double travel_ = 0.0;  // m travelled since the last fix before the alignment (after the first)
+  std::vector<Pair> pairs_;
+  Matrix4d M_ = Matrix4d::Zero();  // d P / d q_psi (eq. 108)
+  double q_psi_ = 0.0;             // rad^2/s in use
+  std::deque<Matching> matching_;
 };
 
 }  // namespace gridnav
