@@ -627,7 +627,8 @@ ekf_state (6,) [x, y, yaw, vx, vy, vyaw] and ekf_cov (6, 6), or None when the EK
       .value("NOT_SEEN", FixDecision::kNotSeen, "0: the estimator does not take fixes, or had not started")
       .value("ACCEPTED", FixDecision::kAccepted, "1: passed the Mahalanobis gate and was applied")
       .value("REJECTED", FixDecision::kRejected, "2: failed the gate")
-      .value("RECOVERED", FixDecision::kRecovered, "3: ended a run of consistent rejections: re-localized to it");
+      .value("RECOVERED", FixDecision::kRecovered,
+             "3: ended a run that a rigid motion of the track explains: re-aligned to it");
 
   py::class_<EstimatorCounters>(m, "EstimatorCounters", "Counters of a StreamingEstimator (see as_dict for the names).")
       .def_readonly("imu_received", &EstimatorCounters::imu_received)

@@ -58,13 +58,14 @@ def test_bad_param_is_named_before_any_log_is_read(tmp_path, capsys, param, expe
 
 
 _INT_FIELDS = ["nx", "ny", "seed", "settle_steps", "max_settle_steps", "fix_recovery_count"]
-_BOOL_FIELDS = ["ekf", "use_yaw_rate", "fusion", "module_feedback"]
+_BOOL_FIELDS = ["ekf", "use_yaw_rate", "fusion", "module_feedback", "align", "align_scale"]
 _FLOAT_FIELDS = ["I", "T", "sigma", "tau", "alpha", "beta", "gamma", "max_shift", "default_dvl_std",
                  "default_yaw_std", "default_yaw_rate_std", "heading_bias_std", "dvl_scale_std",
                  "max_speed_mps", "max_gap_s", "max_imu_gap_s", "max_latency_s", "settle_tolerance",
                  "gap_speed_std", "initial_position_std", "initial_z", "heading_offset", "fix_rejection_threshold",
                  "grid_process_noise", "fix_delay_window_s", "default_depth_std", "heading_offset_std",
-                 "heading_offset_random_walk", "dvl_scale_random_walk", "module_ratio", "module_orientation_step",
+                 "heading_offset_random_walk", "heading_offset_random_walk_max", "align_heading_std",
+                 "dvl_scale_random_walk", "module_ratio", "module_orientation_step",
                  "phase_tolerance", "decode_range_m", "noise_std"]
 
 
@@ -107,6 +108,10 @@ def test_float_fields_reject_strings_and_bools(name, value):
     ({"nx": 31}, "nx must be an even integer >= 4"),           # ranges: the core's own checks
     ({"sigma": 5.0}, "sigma must be in (0, 2]"),
     ({"alpha": 200.0}, "network sub-steps"),
+    ({"heading_offset_random_walk_max": 0.001}, "heading_offset_random_walk_max must be a finite number >= "
+                                                "heading_offset_random_walk"),
+    ({"align_heading_std": 0.0}, "align_heading_std must be a number in (0, pi] (rad), got 0"),
+    ({"align_heading_std": 4.0}, "align_heading_std must be a number in (0, pi] (rad), got 4"),
 ])
 def test_values_and_ranges_are_named(kwargs, expected):
     with pytest.raises(ValueError) as err:

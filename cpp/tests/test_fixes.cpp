@@ -2,8 +2,12 @@
 // grid-Kalman fusion, attitude, the vertical channel, and late fixes re-run to their time.
 #include <gtest/gtest.h>
 
+#include <Eigen/Cholesky>
+
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
+#include <functional>
 #include <map>
 #include <random>
 #include <vector>
@@ -13,6 +17,7 @@
 #include "gridnav/estimator/fix_gate.hpp"
 #include "gridnav/estimator/grid_cell_estimate.hpp"
 #include "gridnav/estimator/grid_kalman_fusion.hpp"
+#include "gridnav/estimator/procrustes.hpp"
 #include "gridnav/estimator/streaming_estimator.hpp"
 #include "gridnav/estimator/vertical_channel.hpp"
 
@@ -208,7 +213,7 @@ struct Mission {
   std::vector<Eigen::Vector2d> truth_at_dvl;
 };
 
-Mission lawnmower(double seconds, double fix_period, double offset_deg) {
+Mission lawnmower(double seconds, double fix_period, const std::function<double(double)>& offset_deg_at) {
   Mission m;
   std::mt19937 rng(11);
   std::normal_distribution<double> n(0.0, 1.0);
@@ -218,14 +223,14 @@ Mission lawnmower(double seconds, double fix_period, double offset_deg) {
     const double turn = std::clamp((into - 60.0) / 10.0, 0.0, 1.0) * kPi;
     return leg % 2 == 0 ? turn : kPi - turn;
   };
-  const double dt = 0.02, offset = offset_deg * kPi / 180.0;
+  const double dt = 0.02;
   Eigen::Vector2d x = Eigen::Vector2d::Zero();
   double next_dvl = 0.01, next_fix = fix_period;
   for (double t = 0.0; t < seconds; t += dt) {
     const double psi = heading(t);
     gridnav::ImuSample s;
     s.t = t;
-    s.yaw = psi - offset;
+    s.yaw = psi - offset_deg_at(t) * kPi / 180.0;
     m.imu.push_back(s);
     if (t >= next_dvl) {
       gridnav::DvlSample d;
@@ -249,6 +254,10 @@ Mission lawnmower(double seconds, double fix_period, double offset_deg) {
   return m;
 }
 
+Mission lawnmower(double seconds, double fix_period, double offset_deg) {
+  return lawnmower(seconds, fix_period, [offset_deg](double) { return offset_deg; });
+}
+
 gridnav::EstimatorParams mission_params() {
   gridnav::EstimatorParams p;
   p.network = small_sheet();
@@ -257,8 +266,9 @@ gridnav::EstimatorParams mission_params() {
 }
 
 // Feeds per message, each fix arriving `delay` s after its measurement; the last version of every output.
-std::map<double, gridnav::EstimateOutput> feed(const Mission& m, double delay, gridnav::EstimatorCounters* counters) {
-  gridnav::StreamingEstimator est(mission_params());
+std::map<double, gridnav::EstimateOutput> feed(const Mission& m, double delay, gridnav::EstimatorCounters* counters,
+                                               const gridnav::EstimatorParams& params = mission_params()) {
+  gridnav::StreamingEstimator est(params);
   struct Event {
     double at;
     int kind;
@@ -325,6 +335,169 @@ TEST(LateFixes, AreRerunToTheirTimeAndGiveTheOnTimeResultExactly) {
   gridnav::EstimatorCounters too_old;
   feed(m, 4.0, &too_old);
   EXPECT_GT(too_old.fixes_too_old, 100u);
+}
+
+// ----------------------------------------------------------------------------------- Procrustes
+
+Eigen::Matrix2d rot2(double a) {
+  return (Eigen::Matrix2d() << std::cos(a), -std::sin(a), std::sin(a), std::cos(a)).finished();
+}
+
+TEST(Procrustes, RecoversAnyRotationTranslationAndScaleExactlyFromNoiselessPoints) {
+  const std::vector<Eigen::Vector2d> q = {{0.0, 0.0}, {10.0, 0.0}, {10.0, 5.0}, {3.0, 8.0}};
+  for (double deg : {0.0, 90.0, 179.0, -135.0, 180.0, -1.0}) {
+    const double a = deg * kPi / 180.0, c = 1.03;
+    const Eigen::Vector2d t(-4.0, 7.5);
+    std::vector<Eigen::Vector2d> z;
+    for (const auto& p : q) z.push_back(c * (rot2(a) * p) + t);
+    const std::vector<Eigen::Matrix2d> R(q.size(), Eigen::Matrix2d::Identity() * 0.25);
+    const gridnav::RigidFit fit = gridnav::fit_rigid_2d(q, z, R, true);
+    ASSERT_TRUE(fit.ok) << deg;
+    EXPECT_NEAR(std::remainder(fit.angle - a, 2.0 * kPi), 0.0, 1e-9) << deg;
+    EXPECT_NEAR(fit.scale, c, 1e-9);
+    EXPECT_LT((fit.translation - t).norm(), 1e-8);
+    EXPECT_NEAR(fit.chi2, 0.0, 1e-12);
+    EXPECT_EQ(fit.dof, 4);
+    // Without the scale, the rotation is still exact (the closed form's angle does not depend on c).
+    const gridnav::RigidFit rigid = gridnav::fit_rigid_2d(q, z, R, false);
+    EXPECT_NEAR(std::remainder(rigid.angle - a, 2.0 * kPi), 0.0, 1e-6) << deg;
+    EXPECT_DOUBLE_EQ(rigid.scale, 1.0);
+    EXPECT_EQ(rigid.covariance(3, 3), 0.0);
+  }
+}
+
+TEST(Procrustes, CovarianceMatchesTheScatterOfNoisyFits) {
+  // Monte Carlo: the rotation std the fit reports against the scatter of the fitted rotations.
+  const std::vector<Eigen::Vector2d> q = {{0.0, 0.0}, {20.0, 0.0}, {20.0, 10.0}, {0.0, 10.0}, {10.0, 5.0}};
+  Eigen::Matrix2d R;
+  R << 1.0, 0.3, 0.3, 0.5;  // full covariance: the Gauss-Newton refinement uses it
+  const Eigen::LLT<Eigen::Matrix2d> chol(R);
+  std::mt19937 rng(5);
+  std::normal_distribution<double> n(0.0, 1.0);
+  const double a = 2.0;
+  double sum = 0.0, sum2 = 0.0, reported = 0.0;
+  const int trials = 2000;
+  for (int k = 0; k < trials; ++k) {
+    std::vector<Eigen::Vector2d> z;
+    for (const auto& p : q)
+      z.push_back(rot2(a) * p + Eigen::Vector2d(3.0, -2.0) + chol.matrixL() * Eigen::Vector2d(n(rng), n(rng)));
+    const gridnav::RigidFit fit = gridnav::fit_rigid_2d(q, z, std::vector<Eigen::Matrix2d>(q.size(), R), false);
+    ASSERT_TRUE(fit.ok);
+    const double e = std::remainder(fit.angle - a, 2.0 * kPi);
+    sum += e;
+    sum2 += e * e;
+    reported += fit.covariance(2, 2) / fit.variance_factor;  // the information's own variance
+  }
+  const double mean = sum / trials, var = sum2 / trials - mean * mean;
+  EXPECT_NEAR(mean, 0.0, 3.0 * std::sqrt(var / trials));
+  EXPECT_NEAR(std::sqrt(var), std::sqrt(reported / trials), 0.08 * std::sqrt(var));
+}
+
+TEST(Procrustes, RefusesATrackWithoutSpreadAndChecksSizes) {
+  const std::vector<Eigen::Vector2d> q = {{1.0, 1.0}, {1.0, 1.0}, {1.0, 1.0}};
+  const std::vector<Eigen::Vector2d> z = {{0.0, 0.0}, {5.0, 0.0}, {0.0, 5.0}};
+  const std::vector<Eigen::Matrix2d> R(3, Eigen::Matrix2d::Identity());
+  EXPECT_FALSE(gridnav::fit_rigid_2d(q, z, R, false).ok);
+  EXPECT_FALSE(gridnav::fit_rigid_2d({q[0]}, {z[0]}, {R[0]}, false).ok);
+  EXPECT_THROW(gridnav::fit_rigid_2d(q, {z[0]}, R, false), std::invalid_argument);
+}
+
+TEST(FixGate, ReAlignsARunThatARotationExplainsWhichNoTranslationDoes) {
+  // The estimate's track is the truth turned by 40 deg about the run's start: the innovations
+  // differ along the track (no one translation), a rotation explains them all.
+  const double a = 40.0 * kPi / 180.0;
+  const Eigen::Matrix2d S = Eigen::Matrix2d::Identity() * 2.0;
+  FixGate gate(3.717, 5), translation_only(3.717, 5);
+  std::mt19937 rng(2);
+  std::normal_distribution<double> n(0.0, 0.3);
+  FixGate::Result last{FixDecision::kNotSeen, 0.0};
+  Eigen::Vector2d x_last;
+  for (int k = 0; k < 5; ++k) {
+    const Eigen::Vector2d x(100.0 + 8.0 * k, 50.0 + 3.0 * k);  // estimate
+    const Eigen::Vector2d z = rot2(a) * (x - Eigen::Vector2d(100.0, 50.0)) + Eigen::Vector2d(130.0, 20.0) +
+                              Eigen::Vector2d(n(rng), n(rng));  // fix
+    last = gate.decide(z - x, S, kR, x);
+    x_last = x;
+    ASSERT_EQ(translation_only.decide(z - x, S, kR).decision, FixDecision::kRejected) << k;
+  }
+  ASSERT_EQ(last.decision, FixDecision::kRecovered);
+  EXPECT_TRUE(last.rotated);
+  EXPECT_NEAR(last.rotation * 180.0 / kPi, 40.0, 3.0);
+  const Eigen::Vector2d fitted = x_last + last.correction;
+  const Eigen::Vector2d truth = rot2(a) * (x_last - Eigen::Vector2d(100.0, 50.0)) + Eigen::Vector2d(130.0, 20.0);
+  EXPECT_LT((fitted - truth).norm(), 1.0);
+  EXPECT_LT(last.position_cov.trace(), 2.0);  // better than one fix's own covariance
+}
+
+// The fusion without a heading prior: the IMU's heading is off by any angle.
+TEST(Fusion, AlignsOverTheWholeCircle) {
+  // Ten minutes: the one or two fixes rejected just after the alignment from two fixes raise the
+  // random walk for a while (the offset's std grows to 5-8 deg, the error stays inside it), and
+  // it settles again.
+  for (double offset : {0.0, 90.0, 179.0, -135.0}) {
+    const Mission m = lawnmower(600.0, 10.0, offset);
+    gridnav::EstimatorCounters c;
+    const auto out = feed(m, 0.0, &c);
+    const gridnav::EstimateOutput& last = out.rbegin()->second;
+    EXPECT_NEAR(std::remainder(last.heading_offset - offset * kPi / 180.0, 2.0 * kPi) * 180.0 / kPi, 0.0, 2.0)
+        << offset;
+    EXPECT_EQ(c.fusion_alignments, 1u) << offset;
+    EXPECT_EQ(c.fusion_recoveries, 0u) << offset;
+    EXPECT_GE(c.fusion_fixes_accepted, m.fixes.size() - 2) << offset;
+    EXPECT_LT(std::sqrt(last.heading_offset_var) * 180.0 / kPi, 2.0) << offset;
+    EXPECT_LT((last.fusion_xy - m.truth_at_dvl.back()).norm(), 2.0) << offset;
+  }
+}
+
+TEST(Fusion, ReAlignsAfterARotationJump) {
+  // The compass jumps by 70 deg at 200 s (a magnet put beside it); no random walk to absorb it.
+  const Mission m = lawnmower(500.0, 5.0, [](double t) { return t < 200.0 ? 10.0 : 80.0; });
+  gridnav::EstimatorParams p = mission_params();
+  p.fusion_params.heading_offset_random_walk_max = p.fusion_params.heading_offset_random_walk;
+  gridnav::EstimatorCounters c;
+  const auto out = feed(m, 0.0, &c, p);
+  const gridnav::EstimateOutput& last = out.rbegin()->second;
+  EXPECT_GE(c.fusion_recoveries, 1u);
+  EXPECT_NEAR(last.heading_offset * 180.0 / kPi, 80.0, 2.0);
+  EXPECT_LT((last.fusion_xy - m.truth_at_dvl.back()).norm(), 2.0);
+}
+
+// The mean normalized squared error of the heading offset after 100 s, against the truth.
+double offset_nees(const std::map<double, gridnav::EstimateOutput>& out, const std::function<double(double)>& truth_deg,
+                   double* std_min) {
+  double nees = 0.0;
+  int count = 0;
+  *std_min = 1e9;
+  for (const auto& [t, o] : out) {
+    if (t < 100.0) continue;
+    const double e = std::remainder(o.heading_offset - truth_deg(t) * kPi / 180.0, 2.0 * kPi);
+    nees += e * e / o.heading_offset_var;
+    *std_min = std::min(*std_min, std::sqrt(o.heading_offset_var));
+    ++count;
+  }
+  return nees / count;
+}
+
+TEST(Fusion, TracksAWanderingOffsetWithAStdTheInnovationsAllow) {
+  // 25 deg of slow wander around 30 deg: the adapted random walk keeps the offset's std honest.
+  const auto truth = [](double t) { return 30.0 + 25.0 * std::sin(2.0 * kPi * t / 300.0); };
+  const Mission m = lawnmower(900.0, 10.0, truth);
+  gridnav::EstimatorCounters c;
+  double std_min = 0.0, std_min_frozen = 0.0;
+  const double nees = offset_nees(feed(m, 0.0, &c), truth, &std_min);
+  // The same wander with the random walk held at its floor: the std freezes, the errors do not.
+  gridnav::EstimatorParams frozen = mission_params();
+  frozen.fusion_params.heading_offset_random_walk_max = frozen.fusion_params.heading_offset_random_walk;
+  gridnav::EstimatorCounters cf;
+  const double nees_frozen = offset_nees(feed(m, 0.0, &cf, frozen), truth, &std_min_frozen);
+  std::printf("nees %.2f (frozen %.2f), std_min %.2f (frozen %.2f) deg, rejected %zu + %zu (frozen %zu + %zu)\n", nees,
+              nees_frozen, std_min * 180.0 / kPi, std_min_frozen * 180.0 / kPi, c.fusion_fixes_rejected,
+              c.fusion_recoveries, cf.fusion_fixes_rejected, cf.fusion_recoveries);
+  EXPECT_LT(nees, 6.0);  // ideal 1; the floor and the one-sided matching keep it a little high
+  EXPECT_LT(nees, 0.2 * nees_frozen);
+  EXPECT_GT(std_min * 180.0 / kPi, 0.5);    // not frozen
+  EXPECT_GE(c.fusion_fixes_accepted, 85u);  // of 89
+  EXPECT_GT(cf.fusion_fixes_rejected + cf.fusion_recoveries, c.fusion_fixes_rejected + c.fusion_recoveries);
 }
 
 }  // namespace

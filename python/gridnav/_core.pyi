@@ -720,6 +720,8 @@ class EstimatorParams:
     Parameters of a StreamingEstimator with the flat names of gridnav.pipeline.EstimatorConfig (which
     builds one and documents every field).  Validated when the estimator is built.
     """
+    align: bool
+    align_scale: bool
     attitude: str
     ekf: bool
     fusion: bool
@@ -744,6 +746,12 @@ class EstimatorParams:
         ...
     @T.setter
     def T(self, arg1: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def align_heading_std(self) -> float:
+        ...
+    @align_heading_std.setter
+    def align_heading_std(self, arg1: typing.SupportsFloat | typing.SupportsIndex) -> None:
         ...
     @property
     def alpha(self) -> float:
@@ -854,6 +862,12 @@ class EstimatorParams:
         ...
     @heading_offset_random_walk.setter
     def heading_offset_random_walk(self, arg1: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def heading_offset_random_walk_max(self) -> float:
+        ...
+    @heading_offset_random_walk_max.setter
+    def heading_offset_random_walk_max(self, arg1: typing.SupportsFloat | typing.SupportsIndex) -> None:
         ...
     @property
     def heading_offset_std(self) -> float:
@@ -1117,7 +1131,7 @@ class FixDecision:
     
       REJECTED : 2: failed the gate
     
-      RECOVERED : 3: ended a run of consistent rejections: re-localized to it
+      RECOVERED : 3: ended a run that a rigid motion of the track explains: re-aligned to it
     """
     ACCEPTED: typing.ClassVar[FixDecision]
     NOT_SEEN: typing.ClassVar[FixDecision]

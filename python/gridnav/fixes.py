@@ -12,7 +12,8 @@ own noise (and outliers) are part of those errors.
 
 Decisions (``fixes.csv``, one row per fix of the log, in measurement-time order): for a fed
 fix, what each estimator did (``gridnav.FixDecision``: ``accepted``, ``rejected`` (failed the
-Mahalanobis gate), ``recovered`` (ended a run of consistent rejections: re-localized to it),
+Mahalanobis gate), ``recovered`` (ended a run of rejections that a rigid motion of the estimate's track
+explains: re-aligned to it),
 ``not_seen`` (the estimator is off or had not started), ``invalid`` (the fix's covariance was
 unusable: the estimator counted it and ignored it)) and its Mahalanobis distance; a withheld
 fix has ``withheld`` and empty decisions.

@@ -183,8 +183,16 @@ estimator:
   # -- grid-Kalman fusion: an error-state filter around a grid network, estimating the heading
   #    offset and the DVL scale error from the fixes (publishes ~fusion/odom)
   fusion: true
-  heading_offset_std: 0.5235987755982988  # rad (30 deg), prior std of the heading offset: unknown
-  heading_offset_random_walk: 0.0017453292519943296  # rad/sqrt(s) (0.1 deg), AHRS bias drift
+  heading_offset_std: 0.5235987755982988  # rad (30 deg), prior std of the heading offset (align: false)
+  heading_offset_random_walk: 0.0017453292519943296  # rad/sqrt(s) (0.1 deg), AHRS bias drift: the floor
+  heading_offset_random_walk_max: 0.05235987755982988  # rad/sqrt(s) (3 deg): the most the random walk is
+                         # raised to by covariance matching on the innovations (a wandering compass);
+                         # equal to heading_offset_random_walk: not adapted
+  align: true            # start without a heading prior: fixes correct the position only until the
+                         # dead-reckoned track, fitted to them (rotation over the whole circle), gives
+                         # the heading offset within align_heading_std
+  align_heading_std: 0.08726646259971647  # rad (5 deg)
+  align_scale: false     # the alignment also fits the DVL scale
   dvl_scale_random_walk: 0.0  # 1/sqrt(s); the scale's prior std is dvl_scale_std
   record_cells: []       # flat cell indices (iy * nx + ix) whose activity every output carries;
                          # several modules: module m's cell j is m * nx * ny + j

@@ -110,7 +110,7 @@ FixGate::Result EkfFeed::add_fix(double t, const Eigen::Vector2d& z, const Eigen
       ekf_.update_position(t, z, R);
       if (frozen_) ekf_.zero_velocity(gap_speed_std_ * gap_speed_std_);
     } else if (result.decision == FixDecision::kRecovered) {
-      ekf_.reset_position(x_pred + result.correction, result.position_cov);  // re-aligned (eq. 107)
+      ekf_.reset_position(x_pred + result.correction, result.position_cov);  // re-aligned (eq. 108)
     }
   } catch (const std::invalid_argument&) {
     return FixGate::Result{FixDecision::kNotSeen, result.mahalanobis};

@@ -37,7 +37,7 @@ FixGate::Result FixGate::decide(const Eigen::Vector2d& y, const Eigen::Matrix2d&
       fixes.push_back(r.x + r.y);
       covs.push_back(r.R);
     }
-    // A rigid motion of the track that explains every fix of the run (eq. 107).
+    // A rigid motion of the track that explains every fix of the run (eq. 108).
     const RigidFit fit = fit_rigid_2d(track, fixes, covs, false);
     if (fit.ok) {
       bool consistent = true;

@@ -84,7 +84,7 @@ FixGate::Result GridCellEstimate::apply_fix(const Eigen::Vector2d& z, const Eige
     cov_.reset(0.5 * (P_after + P_after.transpose()));
     anchored_ = true;
   } else if (result.decision == FixDecision::kRecovered) {
-    move(result.correction);  // re-align: the fitted position of the run's rigid motion (eq. 107)
+    move(result.correction);  // re-align: the fitted position of the run's rigid motion (eq. 108)
     cov_.reset(result.position_cov);
     anchored_ = true;
   }

@@ -18,7 +18,7 @@ Eigen::Matrix2d rotation(double angle) {
   return R;
 }
 const Eigen::Matrix2d kJ = (Eigen::Matrix2d() << 0.0, -1.0, 1.0, 0.0).finished();  // d R / d angle = J R
-constexpr std::size_t kMatchingWindow = 10;  // fixes in the covariance matching of q_psi (eq. 108)
+constexpr std::size_t kMatchingWindow = 10;  // fixes in the covariance matching of q_psi (eq. 109)
 constexpr std::size_t kMaxPairs = 200;       // fixes kept for the alignment (the newest)
 // A re-alignment turns psi_o only by a rotation known better than this (rad).
 constexpr double kRealignRotationStd = 30.0 * kPi / 180.0;
@@ -71,7 +71,7 @@ void GridKalmanFusion::apply(const VelocityInterval& iv, double heading_var, Gri
   Q(3, 3) = params_.dvl_scale_random_walk * params_.dvl_scale_random_walk * iv.dt;
   const Matrix4d P_new = (F * P_).eval() * F.transpose() + Q;
   P_ = 0.5 * (P_new + P_new.transpose());
-  if (aligned_) {  // the sensitivity of P to q_psi (eq. 108)
+  if (aligned_) {  // the sensitivity of P to q_psi (eq. 109)
     const Matrix4d M_new = (F * M_).eval() * F.transpose();
     M_ = 0.5 * (M_new + M_new.transpose());
     M_(2, 2) += iv.dt;
@@ -89,7 +89,7 @@ void GridKalmanFusion::add_unknown_motion(double variance_m2) {
 }
 
 void GridKalmanFusion::match_innovation(const Eigen::Vector2d& y, const Eigen::Matrix2d& S, double gate2) {
-  // Covariance matching (eq. 108): E[y^T S^-1 y] = 2 + tr(S^-1 M_pp) (q_true - q_psi).
+  // Covariance matching (eq. 109): E[y^T S^-1 y] = 2 + tr(S^-1 M_pp) (q_true - q_psi).
   if (!(params_.heading_offset_random_walk_max > params_.heading_offset_random_walk)) return;
   const Eigen::Matrix2d S_inv = S.inverse();
   const double a = (S_inv * M_.topLeftCorner<2, 2>()).trace();
@@ -104,11 +104,13 @@ void GridKalmanFusion::match_innovation(const Eigen::Vector2d& y, const Eigen::M
   }
   const double lo = params_.heading_offset_random_walk * params_.heading_offset_random_walk;
   const double hi = params_.heading_offset_random_walk_max * params_.heading_offset_random_walk_max;
-  if (aa > 0.0) q_psi_ = std::clamp(ab / aa, lo, hi);
+  // The estimate less one standard error (y^T S^-1 y has variance 4): noise alone, clamped at the
+  // floor, would otherwise raise q_psi on average.
+  if (aa > 0.0) q_psi_ = std::clamp(ab / aa - 2.0 / std::sqrt(aa), lo, hi);
 }
 
 void GridKalmanFusion::try_alignment() {
-  if (pairs_.size() < 3) return;
+  if (pairs_.size() < 2) return;
   std::vector<Eigen::Vector2d> q, z;
   std::vector<Eigen::Matrix2d> R;
   for (const Pair& p : pairs_) {
@@ -118,7 +120,7 @@ void GridKalmanFusion::try_alignment() {
   }
   const RigidFit fit = fit_rigid_2d(q, z, R, params_.align_scale);
   if (!fit.ok || !(std::sqrt(fit.covariance(2, 2)) <= params_.align_heading_std)) return;
-  // Aligned (eqs. 105-106): psi_o (and s) from the fit, the position from the fitted track, P from the fit.
+  // Aligned (eq. 107): psi_o (and s) from the fit, the position from the fitted track, P from the fit.
   const Eigen::Matrix4d C = fit.mapped_covariance(raw_);
   heading_offset_ = fit.angle;
   if (params_.align_scale) scale_ = fit.scale - 1.0;
@@ -191,7 +193,7 @@ FixGate::Result GridKalmanFusion::apply_fix(const Eigen::Vector2d& z, const Eige
     scale_ += delta(3);
     // The error state is reset to zero; its covariance is kept (the reset's Jacobian is ~I).
   } else if (result.decision == FixDecision::kRecovered) {
-    // Re-aligned (eq. 107): the position from the rigid fit of the run, psi_o turned by its rotation.
+    // Re-aligned (eq. 108): the position from the rigid fit of the run, psi_o turned by its rotation.
     own_->move(result.correction);
     P_.topRows<2>().setZero();
     P_.leftCols<2>().setZero();

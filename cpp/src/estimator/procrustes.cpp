@@ -43,7 +43,7 @@ RigidFit fit_rigid_2d(const std::vector<Eigen::Vector2d>& from, const std::vecto
   const std::size_t n = from.size();
   const int k = with_scale ? 4 : 3;
   if (n < 2) return fit;
-  // Umeyama's closed form with scalar weights (eq. 104).
+  // Umeyama's closed form with scalar weights (eq. 105).
   double W = 0.0;
   Eigen::Vector2d mq = Eigen::Vector2d::Zero(), mz = Eigen::Vector2d::Zero();
   std::vector<double> w(n);
@@ -70,7 +70,7 @@ RigidFit fit_rigid_2d(const std::vector<Eigen::Vector2d>& from, const std::vecto
   fit.angle = std::atan2(b, a);
   fit.scale = with_scale ? std::hypot(a, b) / sq : 1.0;
   fit.translation = mz - fit.scale * (rot(fit.angle) * mq);
-  // Gauss-Newton with the full weights (eq. 105): parameters (t_x, t_y, theta, c).
+  // Gauss-Newton with the full weights (eq. 106): parameters (t_x, t_y, theta, c).
   Eigen::MatrixXd info(k, k);
   for (int iter = 0; iter < 3; ++iter) {
     info.setZero();

@@ -407,8 +407,10 @@ class GridnavNode:
             self._last_fix[topic] = (float(records["t"][i]), decisions)
             for key, label in names:
                 if decisions[key] == FixDecision.RECOVERED:
-                    rospy.logwarn("%s: %s re-localized to the fix at %.3f s on %s after a run of rejected fixes",
-                                  self.name, label, records["t"][i], topic)
+                    rospy.logwarn("%s: %s re-aligned at the fix at %.3f s on %s: a rigid motion of its track "
+                                  "explains the run of rejected fixes (re-alignment %d)",
+                                  self.name, label, records["t"][i], topic,
+                                  self.estimator.stats[f"{key}_recoveries"])
                 elif decisions[key] == FixDecision.REJECTED:
                     self._log_throttled(f"reject_{key}", rospy.logwarn,
                                         f"{self.name}: {label} rejected a fix on {topic} (Mahalanobis "
@@ -555,7 +557,7 @@ class GridnavNode:
             if last is not None:
                 stat.add(f"{topic} last_decision", ", ".join(f"{k} {v.name}" for k, v in last[1].items()))
         for key in ("fixes_received", "fixes_invalid", "fixes_late", "fixes_too_old", "reruns", *keys,
-                    "grid_recoveries", "ekf_recoveries", "fusion_recoveries"):
+                    "grid_recoveries", "ekf_recoveries", "fusion_recoveries", "fusion_alignments"):
             stat.add(key, stats[key])
         for key in ("fixes_no_fix_skipped", "fixes_nonfinite_skipped", "fixes_default_cov"):
             stat.add(key, snap["counters"][key])

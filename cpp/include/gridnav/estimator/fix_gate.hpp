@@ -15,7 +15,7 @@
 // position of the latest fix, with the fit's covariance, and the fusion also turns its heading
 // offset by the fitted rotation.  A track that spans no distance cannot show a rotation: then the
 // innovations must agree on one translation (their weighted mean).  See docs/model.md, eqs. 68-70
-// and 107.
+// and 108.
 #pragma once
 
 #include <vector>
@@ -51,7 +51,7 @@ class FixGate {
   };
   /// Decides on a fix: innovation y (m), its covariance S = P + R, the fix covariance R (m^2) and
   /// the estimate's position x_pred at the fix's time (m; its track, for the re-alignment); see
-  /// docs/model.md, eqs. 68, 70 and 107.
+  /// docs/model.md, eqs. 68, 70 and 108.
   Result decide(const Eigen::Vector2d& y, const Eigen::Matrix2d& S, const Eigen::Matrix2d& R,
                 const Eigen::Vector2d& x_pred = Eigen::Vector2d::Zero());
   /// Forgets the current run of rejections.

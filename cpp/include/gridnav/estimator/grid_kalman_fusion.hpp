@@ -109,7 +109,7 @@ class GridKalmanFusion {
     Eigen::Vector2d q, z;
     Eigen::Matrix2d R;
   };
-  struct Matching {  // one fix's covariance matching equation a q = b (eq. 108)
+  struct Matching {  // one fix's covariance matching equation a q = b (eq. 109)
     double a, b;
   };
   void try_alignment();
@@ -127,7 +127,7 @@ class GridKalmanFusion {
   Eigen::Vector2d raw_velocity_ = Eigen::Vector2d::Zero();  // its last interval's velocity (m/s)
   double travel_ = 0.0;  // m travelled since the last fix before the alignment (after the first)
   std::vector<Pair> pairs_;
-  Matrix4d M_ = Matrix4d::Zero();  // d P / d q_psi (eq. 108)
+  Matrix4d M_ = Matrix4d::Zero();  // d P / d q_psi (eq. 109)
   double q_psi_ = 0.0;             // rad^2/s in use
   std::deque<Matching> matching_;
 };
