@@ -199,7 +199,13 @@ def test_new_error_models_leave_the_other_streams_alone():
 
 # ----------------------------------------------------------------------------- scenarios
 
-def test_compass_offset_scenario():
+def test_compass_offset_scenario(tmp_path):
+    from gridnav import cli
+    out = tmp_path / "co"
+    assert cli.main(["simulate", "compass_offset", "-o", str(out), "-q", "--duration", "60",
+                     "--fix-period", "20"]) == 0
+    status = [line.split(",")[6] for line in (out / "fixes.csv").read_text().splitlines()[1:]]
+    assert status.count("used") == 4 and status.count("withheld") > 50  # t = 0, 20, 40, 60 s
     log = simulate(load_scenario("compass_offset"), seed=1)
     r = log.report
     assert r["duration_s"] == pytest.approx(420.0)
@@ -236,3 +242,33 @@ def test_harbour_gnss_scenario_runs_with_a_bag(tmp_path):
     assert not np.any((t > 80.0) & (t < 90.0)) and not np.any((t > 175.0) & (t < 180.0))
     assert 2.0 * 240 * 0.7 < len(t) < 2.0 * 240
     assert np.min(log.truth.z) == pytest.approx(-2.15, abs=0.01)
+
+
+def test_true_heading_offset_is_what_the_estimators_should_add():
+    from gridnav.sim import true_heading_offset
+    quiet = {"duration_s": 30.0, "imu.yaw_bias_deg": 130.0, "imu.yaw_drift_deg_per_min": 0.0,
+             "imu.yaw_bias_rw_deg_per_sqrt_min": 0.0, "imu.yaw_noise_std_deg": 0.0,
+             "dvl.mount_yaw_error_deg": 2.0}
+    log = simulate(load_scenario("circle", quiet), seed=1)
+    t = log.dvl.t
+    # AHRS 130 deg ahead, DVL velocity turned 2 deg clockwise: add -130 + 2 deg to the AHRS yaw.
+    np.testing.assert_allclose(np.degrees(true_heading_offset(log, t)), -128.0, atol=1e-6)
+    log = simulate(load_scenario("circle", {**quiet, "imu.yaw_wander_std_deg": 10.0}), seed=1)
+    wander = np.degrees(true_heading_offset(log, t)) + 128.0
+    assert 0.5 < np.ptp(wander) < 40.0
+    import dataclasses
+    assert true_heading_offset(dataclasses.replace(log, truth=None), t) is None
+
+
+def test_set_takes_arrays_on_the_command_line(tmp_path, capsys):
+    from gridnav import cli
+    out = tmp_path / "c"
+    assert cli.main(["simulate", "circle", "-o", str(out), "-q", "--duration", "20",
+                     "--set", "dive.excursions=[[5, 10]]", "--set", "dive.excursion_depth_m=0.5"]) == 0
+    import json
+    entry = json.loads((out / "metrics.json").read_text())["circle"]
+    assert entry["grid"]["rmse_m"] < 0.5
+    assert cli._parse_sets(["dive.excursions=[]"], "--set") == {"dive.excursions": []}
+    assert cli.main(["simulate", "circle", "-o", str(tmp_path / "d"), "-q",
+                     "--set", "dive.excursions=[[5,10"]) == 2
+    assert "--set dive.excursions: '[[5,10' is not an array" in capsys.readouterr().err

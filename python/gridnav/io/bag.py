@@ -44,11 +44,20 @@ See :mod:`gridnav.io.assemble` for the report keys; this reader adds ``source``,
 ``time_source``, ``frames``, ``dvl_topic``/``imu_topic``/``truth_topic``, ``messages``
 ({topic: messages read}), ``imu_dropped_no_orientation``, ``truth_dropped_no_fix``; with
 fixes ``fix_topics``, ``fixes_per_topic`` ({topic: fixes kept}), ``fixes_no_fix_skipped``
-and ``fixes_nonfinite_skipped`` ({topic: messages skipped}), ``fixes_default_cov``
+and ``fixes_nonfinite_skipped`` ({topic: messages skipped}), ``fixes_invalid_skipped``
+({topic: {"latitude" | "longitude" | "altitude": invalid NavSatFix messages skipped}, see
+:func:`navsat_problem`}), ``fixes_default_cov``
 ({topic: fixes given fix_std}), ``fix_std_m`` and ``datum`` ({"lat_deg", "lon_deg",
 "alt_m", "from": "--datum" | "first fix"}, where a NavSatFix was read); with depth
-``depth_topic``, ``depth_source`` (what the depth was computed from) and, for FluidPressure,
+``depth_topic``, ``depth_source`` (what the depth was computed from),
+``depth_implausible_skipped`` (depths beyond DEPTH_MAX_M or DEPTH_MAX_ABOVE_SURFACE_M above
+the surface, skipped with a warning) and, for FluidPressure,
 ``water_density_kg_m3`` and ``atmospheric_pressure_pa``.
+
+Two sensors on one topic (:mod:`gridnav.io.sources`): a DVL or IMU topic whose messages carry
+several ``header.frame_id`` is refused listing them, unless ``dvl_frame_id`` / ``imu_frame_id``
+picks one (the report then has ``dvl_frame_id`` and ``dvl_other_frame_ids_skipped``, likewise
+for the IMU); samples alternating between two disagreeing values are refused too.
 
 All topics of one bag are taken to share the conventions of ``frames`` (reference poses use
 ``frames.world`` for position and ``frames.body`` for their twist, without mounting).
@@ -76,6 +85,7 @@ from .geodesy import ecef_to_enu_matrix, geodetic_to_ecef, geodetic_to_local_enu
 from .pressure import (ATMOSPHERIC_PA, WATER_DENSITY_KG_M3, pressure_to_depth,
                        pressure_variance_to_depth)
 from .rosbag2 import Ros2Bag, is_rosbag2, unread_type_hints
+from .sources import pick_frame_id
 
 DEFAULT_DVL_TOPICS = ("/dvl/twist", "/dvl/data")
 DEFAULT_IMU_TOPIC = "/imu/data"
@@ -87,6 +97,15 @@ DEFAULT_FIX_STD = 2.0
 #: A fix's vertical variance at or above this (m^2, a 100 m std) means "z not measured"
 #: (write_bag writes 1e6 there; drivers use 1e6 or 99999): the fix then has no z (NaN).
 UNMEASURED_Z_VARIANCE = 1e4
+#: m: a depth sample deeper than this (the deepest ocean is 10.9 km) or more than
+#: DEPTH_MAX_ABOVE_SURFACE_M above the surface (a depth sensor reads about 0 in air; the
+#: surface pressure of a mountain lake is some 2 m of water below sea level's) cannot be real: refused
+#: at conversion, counted (a 1e12 Pa sample would put z at -4.2e6 m; a FluidPressure below 0 is negative depth).
+DEPTH_MAX_M = 11000.0
+DEPTH_MAX_ABOVE_SURFACE_M = 50.0
+#: m: a NavSatFix altitude beyond this magnitude (ellipsoidal; real ones lie within about
+#: -500 m and 10 km, aircraft 20 km) is refused as corrupt (1e300 would round every fix to the datum).
+NAVSAT_MAX_ABS_ALTITUDE_M = 1e5
 
 ProgressCallback = Callable[[int, int], None]
 
@@ -463,7 +482,8 @@ def read_bag(path, dvl_topic: Optional[str] = None, imu_topic: Optional[str] = N
              fix_topics: Sequence[str] = (), depth_topic: Optional[str] = None,
              fix_std: float = DEFAULT_FIX_STD, datum=None,
              water_density: float = WATER_DENSITY_KG_M3,
-             atmospheric_pressure: float = ATMOSPHERIC_PA) -> SensorLog:
+             atmospheric_pressure: float = ATMOSPHERIC_PA,
+             dvl_frame_id: Optional[str] = None, imu_frame_id: Optional[str] = None) -> SensorLog:
     """Read a ROS 1 or ROS 2 bag into a SensorLog (body FLU / world ENU).
 
     path: the .bag file, or the ROS 2 bag (its folder, or a .db3 / .mcap file). dvl_topic,
@@ -479,6 +499,9 @@ def read_bag(path, dvl_topic: Optional[str] = None, imu_topic: Optional[str] = N
     ENU origin for NavSatFix fixes (and a NavSatFix reference), default the first fix.
     depth_topic: the depth topic (``log.depth``); water_density (kg/m^3) and
     atmospheric_pressure (Pa) convert a FluidPressure (see :mod:`gridnav.io.pressure`).
+    dvl_frame_id, imu_frame_id: read only the DVL / IMU messages with this header.frame_id
+    (two sensors on one topic, :mod:`gridnav.io.sources`); None reads every message and refuses
+    a topic whose messages carry several frame ids.
 
     Raises LogReadError for a missing file or topic, an unsupported message type, a message
     that cannot be decoded, a truncated/corrupt bag, or a pressure topic whose values are not
@@ -517,6 +540,7 @@ def read_bag(path, dvl_topic: Optional[str] = None, imu_topic: Optional[str] = N
         received: Dict[str, list] = {"dvl": [], "imu": [], "truth": [], "depth": []}  # receive times
         fix_raw: Dict[str, list] = {t: [] for t in chosen["fixes"]}
         fix_received: Dict[str, list] = {t: [] for t in chosen["fixes"]}
+        frame_ids: Dict[str, list] = {"dvl": [], "imu": []}  # header.frame_id of each message
         counts = {t: 0 for t in roles}
         zero_stamps = 0
         no_header = 0
@@ -542,6 +566,9 @@ def read_bag(path, dvl_topic: Optional[str] = None, imu_topic: Optional[str] = N
                     else:
                         raw[role].append((t_msg, _EXTRACT[role](msg, conn.msgtype)))
                         received[role].append(t_rec)
+                        if role in frame_ids:
+                            frame = msg.header.frame_id if rosmsg.has_header(msg) else ""
+                            frame_ids[role].append(str(frame).lstrip("/"))
                 counts[conn.topic] += 1
                 done += 1
                 if progress is not None and done % 1000 == 0:
@@ -556,10 +583,36 @@ def read_bag(path, dvl_topic: Optional[str] = None, imu_topic: Optional[str] = N
     finally:
         reader.close()
 
+    listed = {t: int(infos[t].msgcount) for t in roles}
+    count_warnings = []
+    if bag.format == "rosbag2":  # the storage must hold what metadata.yaml counts
+        short = {t: (counts[t], n) for t, n in listed.items() if counts[t] < n}
+        if short:
+            missing = ", ".join(f"{t}: {got} of {n} ({n - got} missing)" for t, (got, n) in sorted(short.items()))
+            raise LogReadError(
+                f"{path}: the storage holds fewer messages than metadata.yaml counts ({missing}); the "
+                f"storage is damaged or cut short, and a replay would skip the lost time silently; read: "
+                f"{_format_counts(counts)}. `mcap recover` (MCAP) or `sqlite3 FILE.db3 .recover` (.db3) "
+                "may restore what is left, then `ros2 bag reindex` rebuilds metadata.yaml")
+        extra = {t: (counts[t], n) for t, n in listed.items() if counts[t] > n}
+        if extra:
+            count_warnings.append(
+                "the storage holds more messages than metadata.yaml counts ("
+                + ", ".join(f"{t}: {got}, listed {n}" for t, (got, n) in sorted(extra.items()))
+                + "); metadata.yaml is out of date (`ros2 bag reindex` rebuilds it)")
+
     for role in ("dvl", "imu"):
         if not raw[role]:
             raise LogReadError(f"{path}: topic {chosen[role]} ({role}) has no messages; read: "
                                f"{_format_counts(counts)}")
+    other_sources = {}
+    for role, wanted, option in (("dvl", dvl_frame_id, "--dvl-frame-id"), ("imu", imu_frame_id, "--imu-frame-id")):
+        keep = pick_frame_id(frame_ids[role], wanted, f"{path}: {role.upper()} topic {chosen[role]}", option)
+        if not np.all(keep):
+            other_sources[role] = int(np.count_nonzero(~keep))
+            raw[role] = [r for r, k in zip(raw[role], keep) if k]
+            received[role] = [r for r, k in zip(received[role], keep) if k]
+            frame_ids[role] = [r for r, k in zip(frame_ids[role], keep) if k]
     report = {"source": str(path), "format": bag.format,
               "time_source": "receive" if use_receive_time else "header",
               "frames": frames.describe(), "dvl_topic": chosen["dvl"],
@@ -568,6 +621,15 @@ def read_bag(path, dvl_topic: Optional[str] = None, imu_topic: Optional[str] = N
               "notes": list(bag.notes) + list(chosen["notes"]) + list(chosen["candidate_notes"])}
     if bag.storage:
         report["storage"] = bag.storage
+    for role, wanted in (("dvl", dvl_frame_id), ("imu", imu_frame_id)):
+        if wanted is not None:
+            report[f"{role}_frame_id"] = wanted
+            report[f"{role}_other_frame_ids_skipped"] = other_sources.get(role, 0)
+            if other_sources.get(role):
+                report["notes"].append(f"{role.upper()} topic {chosen[role]}: {other_sources[role]} messages "
+                                       f"with another frame id than {wanted!r} were skipped")
+    if count_warnings:
+        report.setdefault("warnings", []).extend(count_warnings)
     if zero_stamps:
         report["notes"].append(f"{zero_stamps} messages had a zero header stamp; their "
                                "receive time was used")
@@ -575,7 +637,8 @@ def read_bag(path, dvl_topic: Optional[str] = None, imu_topic: Optional[str] = N
         report["notes"].append(f"{no_header} messages (std_msgs/Float64) have no header; their "
                                "receive time was used")
     dvl = convert_dvl_fields(raw["dvl"], frames, dvl_default_std)
-    dvl.update(t_record=np.array(received["dvl"], dtype=float), source=f"DVL topic {chosen['dvl']}")
+    dvl.update(t_record=np.array(received["dvl"], dtype=float), source=f"DVL topic {chosen['dvl']}",
+               frame_ids=frame_ids["dvl"])
     imu = convert_imu_fields(raw["imu"], frames, report, t_record=received["imu"])
     if imu is None:
         raise LogReadError(f"{path}: none of the {len(raw['imu'])} messages on {chosen['imu']} "
@@ -583,6 +646,7 @@ def read_bag(path, dvl_topic: Optional[str] = None, imu_topic: Optional[str] = N
                            f"non-unit quaternion, REP-145); read: {_format_counts(counts)}")
     if imu is not None:
         imu["source"] = f"IMU topic {chosen['imu']}"
+        imu["frame_ids"] = frame_ids["imu"]
 
     fixes = None
     if chosen["fixes"]:
@@ -591,18 +655,29 @@ def read_bag(path, dvl_topic: Optional[str] = None, imu_topic: Optional[str] = N
         report["fix_std_m"] = fix_std
         if datum is None:  # the first fix (by stamp) over every NavSatFix topic
             datum_from = "first fix"
-            firsts = [(t, f["latlonalt"]) for topic in chosen["fixes"] for t, f in fix_raw[topic]
-                      if f["latlonalt"] is not None and _navsat_has_fix(f)]
-            if firsts:
-                datum = tuple(float(v) for v in min(firsts, key=lambda item: item[0])[1])
+            firsts = [(t, f) for topic in chosen["fixes"] for t, f in fix_raw[topic]
+                      if f["latlonalt"] is not None and not navsat_problem(f)]
+            if firsts:  # the first valid one: an invalid fix is skipped (below), never the datum
+                datum = navsat_datum(min(firsts, key=lambda item: item[0])[1])
         else:
             datum_from = "--datum"
-        per_topic, no_fix, nonfinite, default_cov = {}, {}, {}, {}
+        per_topic, no_fix, nonfinite, default_cov, invalid = {}, {}, {}, {}, {}
         for topic in chosen["fixes"]:
             conv = convert_fix_fields(fix_raw[topic], frames, fix_std, datum)
             keep = conv["keep"]
             no_fix[topic] = int(np.count_nonzero(conv["no_fix"]))
-            nonfinite[topic] = int(np.count_nonzero(~keep & ~conv["no_fix"]))
+            bad = [r for r in conv["reason"] if r and not r.startswith("status")]
+            nonfinite[topic] = sum(r == "non-finite position" for r in bad)
+            kinds: Dict[str, int] = {}
+            for r in bad:
+                if r != "non-finite position":
+                    kinds[_problem_kind(r)] = kinds.get(_problem_kind(r), 0) + 1
+            invalid[topic] = kinds
+            if kinds:
+                first = next(r for r in bad if r != "non-finite position")
+                report["notes"].append(
+                    f"fix topic {topic}: {sum(kinds.values())} invalid NavSatFix messages were skipped ("
+                    + ", ".join(f"{n} {kind}" for kind, n in sorted(kinds.items())) + f"; the first: {first})")
             default_cov[topic] = int(np.count_nonzero(conv["default_cov"] & keep))
             per_topic[topic] = int(np.count_nonzero(keep))
             if no_fix[topic]:
@@ -620,6 +695,7 @@ def read_bag(path, dvl_topic: Optional[str] = None, imu_topic: Optional[str] = N
         report["fixes_per_topic"] = per_topic
         report["fixes_no_fix_skipped"] = no_fix
         report["fixes_nonfinite_skipped"] = nonfinite
+        report["fixes_invalid_skipped"] = invalid
         report["fixes_default_cov"] = default_cov
         navsat = [t for t in chosen["fixes"] if types[t] == rosmsg.NAVSATFIX]
         if datum is not None and navsat:
@@ -649,10 +725,21 @@ def read_bag(path, dvl_topic: Optional[str] = None, imu_topic: Optional[str] = N
         else:
             report["depth_source"] = f"{kind} position z (world {frames.world}; depth = -z up)"
         conv = convert_depth_fields(raw["depth"], frames, water_density, atmospheric_pressure)
-        keep = conv["keep"]
-        if np.any(~keep):
-            report["notes"].append(f"depth topic {topic}: {int(np.count_nonzero(~keep))} messages with a "
+        keep, implausible = conv["keep"], conv["implausible"]
+        nonfinite_depth = int(np.count_nonzero(~keep & ~implausible))
+        if nonfinite_depth:
+            report["notes"].append(f"depth topic {topic}: {nonfinite_depth} messages with a "
                                    "non-finite value were skipped")
+        report["depth_implausible_skipped"] = int(np.count_nonzero(implausible))
+        if np.any(implausible):
+            first = int(np.flatnonzero(implausible)[0])
+            what = ("" if kind != rosmsg.FLUID_PRESSURE
+                    else f" (fluid_pressure {raw['depth'][first][1]['pressure']:.6g} Pa)")
+            report.setdefault("warnings", []).append(
+                f"depth topic {topic}: {report['depth_implausible_skipped']} messages with an impossible depth "
+                f"(deeper than {DEPTH_MAX_M:g} m or more than {DEPTH_MAX_ABOVE_SURFACE_M:g} m above the surface, "
+                "or a pressure below a quarter of an atmosphere) "
+                f"were skipped; the first: {conv['depth'][first]:.6g} m at {conv['t'][first]:.3f} s{what}")
         t_rec = np.asarray(received["depth"], dtype=float)
         depth = {"t": conv["t"][keep], "depth": conv["depth"][keep], "var": conv["var"][keep],
                  "t_record": t_rec[keep], "source": f"depth topic {topic}"}
@@ -748,6 +835,35 @@ def _navsat_has_fix(fields: dict) -> bool:
     return fields["status"] is None or fields["status"] > rosmsg.NAVSAT_STATUS_NO_FIX
 
 
+def navsat_problem(fields: dict) -> str:
+    """"" when NavSatFix fields (rosmsg.fix_fields) make a usable fix, else why not: status
+    NO_FIX, a latitude outside [-90, 90] deg or a longitude outside [-180, 180] deg (NaN and
+    Inf included), or an altitude that is infinite or beyond NAVSAT_MAX_ABS_ALTITUDE_M. A NaN
+    altitude is allowed (a 2-D fix): the fix has no z. Each message is judged on its own."""
+    if not _navsat_has_fix(fields):
+        return "status NO_FIX"
+    lat, lon, alt = (float(v) for v in fields["latlonalt"])
+    if not -90.0 <= lat <= 90.0:
+        return f"latitude {lat:g} outside [-90, 90] deg"
+    if not -180.0 <= lon <= 180.0:
+        return f"longitude {lon:g} outside [-180, 180] deg"
+    if not (math.isnan(alt) or abs(alt) <= NAVSAT_MAX_ABS_ALTITUDE_M):
+        return f"altitude {alt:g} outside [-{NAVSAT_MAX_ABS_ALTITUDE_M:g}, {NAVSAT_MAX_ABS_ALTITUDE_M:g}] m"
+    return ""
+
+
+def navsat_datum(fields: dict) -> Tuple[float, float, float]:
+    """The datum a valid NavSatFix makes: its latitude, longitude and altitude (0, the
+    ellipsoid, where the altitude is NaN)."""
+    lat, lon, alt = (float(v) for v in fields["latlonalt"])
+    return (lat, lon, 0.0 if math.isnan(alt) else alt)
+
+
+def _problem_kind(reason: str) -> str:
+    """The counted kind of a skip reason: its first word ("latitude", "longitude", ...)."""
+    return reason.split(" ", 1)[0] if not reason.startswith("status") else "no_fix"
+
+
 def _geodetic_to_enu_rows(lla: np.ndarray, datum: Tuple[float, float, float]) -> np.ndarray:
     """ENU (k, 3) m about datum of (k, 3) lat deg, lon deg, alt m; row by row alike whether
     converted alone (the node) or in a batch (frames._apply: no BLAS)."""
@@ -762,12 +878,15 @@ def convert_fix_fields(raw, frames: fr.FrameConfig, default_std: float = DEFAULT
 
     Returns {"t" (k,) s, "xyz" (k, 3) m ENU (z NaN where not measured), "cov" (k, 3, 3) m^2 (z
     row and column NaN there), "keep" (k,) bool (False: skipped), "no_fix" (k,) bool (a NavSatFix
-    with status NO_FIX: skipped), "default_cov" (k,) bool (given default_std), "datum"}.
+    with status NO_FIX: skipped), "reason" (k,) str ("" when kept, else why skipped: see
+    navsat_problem; "non-finite position"), "default_cov" (k,) bool (given default_std), "datum"}.
 
     Poses: position and covariance in ``frames.world``, rotated into ENU (a NED fix (n, e, d)
     becomes (e, n, -d)). NavSatFix: ENU about ``datum`` = (lat deg, lon deg, alt m), default
-    (None) the first message with a fix, which is returned as "datum" (a live user passes it
-    back with the next message); its covariance is already ENU. A covariance that is unknown
+    (None) the first *valid* NavSatFix (navsat_problem; NaN altitude: 0), which is returned as
+    "datum" (a live user passes it back with the next message); an invalid one is skipped with
+    its reason and never becomes the datum. A fix with a NaN altitude is placed on the tangent
+    plane at the datum's altitude and has no z. Its covariance is already ENU. A covariance that is unknown
     (None, all zero, a negative diagonal, non-finite) or whose horizontal block is not positive
     definite becomes default_std^2 I; a vertical variance >= UNMEASURED_Z_VARIANCE means no z;
     a non-positive one gets default_std^2. Non-finite horizontal positions are skipped (keep False).
@@ -781,20 +900,25 @@ def convert_fix_fields(raw, frames: fr.FrameConfig, default_std: float = DEFAULT
     no_fix = np.zeros(k, dtype=bool)
     default_cov = np.zeros(k, dtype=bool)
     world = np.zeros(k, dtype=bool)  # rows whose position and covariance are in frames.world
+    reason = np.full(k, "", dtype=object)
     datum = check_datum(datum)
     for i, (ti, f) in enumerate(raw):
         t[i] = ti
         if f["latlonalt"] is not None:
-            if not _navsat_has_fix(f):
-                no_fix[i], keep[i] = True, False
-                continue
-            lla = np.asarray(f["latlonalt"], dtype=float)
-            if not (np.all(np.isfinite(lla)) and abs(lla[0]) <= 90.0):
-                keep[i] = False
+            problem = navsat_problem(f)
+            if problem:
+                no_fix[i] = not _navsat_has_fix(f)
+                keep[i], reason[i] = False, problem
                 continue
             if datum is None:
-                datum = (float(lla[0]), float(lla[1]), float(lla[2]))
+                datum = navsat_datum(f)
+            lla = np.asarray(f["latlonalt"], dtype=float)
+            no_alt = math.isnan(lla[2])
+            if no_alt:
+                lla = np.array([lla[0], lla[1], datum[2]])
             xyz[i] = _geodetic_to_enu_rows(lla.reshape(1, 3), datum)[0]
+            if no_alt:
+                xyz[i, 2] = np.nan
         else:
             xyz[i] = np.asarray(f["position"], dtype=float)
             world[i] = True
@@ -810,12 +934,15 @@ def convert_fix_fields(raw, frames: fr.FrameConfig, default_std: float = DEFAULT
         xyz[world & ~z_known, 2] = np.nan
         a = frames.world_matrix
         cov[world] = np.stack([fr._congruence(a, c) for c in cov[world]])
-    keep &= np.all(np.isfinite(xyz[:, :2]), axis=1)
+    finite = np.all(np.isfinite(xyz[:, :2]), axis=1)
+    reason[keep & ~finite] = "non-finite position"
+    keep &= finite
     h = cov[:, :2, :2]
-    det = h[:, 0, 0] * h[:, 1, 1] - h[:, 0, 1] * h[:, 1, 0]
     usable = (~fr.is_unknown_covariance(cov) if k else np.zeros(0, bool))
-    usable &= np.all(np.isfinite(h), axis=(1, 2)) & (h[:, 0, 0] > 0) & (h[:, 1, 1] > 0) & (det > 0)
-    usable &= np.abs(h[:, 0, 1] - h[:, 1, 0]) <= 1e-9 * np.maximum(h[:, 0, 0], h[:, 1, 1])
+    with np.errstate(invalid="ignore", over="ignore"):  # a non-finite or huge covariance: not usable
+        det = h[:, 0, 0] * h[:, 1, 1] - h[:, 0, 1] * h[:, 1, 0]
+        usable &= np.all(np.isfinite(h), axis=(1, 2)) & (h[:, 0, 0] > 0) & (h[:, 1, 1] > 0) & (det > 0)
+        usable &= np.abs(h[:, 0, 1] - h[:, 1, 0]) <= 1e-9 * np.maximum(h[:, 0, 0], h[:, 1, 1])
     default_cov |= ~usable
     var = default_std ** 2
     cov[default_cov] = var * np.eye(3)
@@ -825,7 +952,7 @@ def convert_fix_fields(raw, frames: fr.FrameConfig, default_std: float = DEFAULT
     xyz[no_z, 2] = np.nan
     cov[no_z, 2, :] = np.nan
     cov[no_z, :, 2] = np.nan
-    return {"t": t, "xyz": xyz, "cov": cov, "keep": keep, "no_fix": no_fix,
+    return {"t": t, "xyz": xyz, "cov": cov, "keep": keep, "no_fix": no_fix, "reason": reason,
             "default_cov": default_cov, "datum": datum}
 
 
@@ -850,7 +977,10 @@ def convert_depth_fields(raw, frames: fr.FrameConfig, water_density: float = WAT
                          atmospheric_pressure: float = ATMOSPHERIC_PA) -> dict:
     """Depth messages [(t, rosmsg.depth_fields(msg, type)), ...] -> {"t" (k,) s, "depth" (k,) m
     positive down, "var" (k,) m^2 (NaN: unknown, the estimator's default_depth_std), "keep"
-    (k,) bool (finite)}. Shared by read_bag and the ROS node.
+    (k,) bool (finite and plausible), "implausible" (k,) bool (finite, but deeper than
+    DEPTH_MAX_M or more than DEPTH_MAX_ABOVE_SURFACE_M above the surface, or a FluidPressure
+    below a quarter of atmospheric_pressure (gauge, atmospheric_pressure 0: below -101325 Pa):
+    skipped)}. Shared by read_bag and the ROS node.
 
     FluidPressure: depth = (p - atmospheric_pressure) / (water_density g), variance likewise
     (:mod:`gridnav.io.pressure`). Float64: the depth itself. Poses: the position in
@@ -860,9 +990,14 @@ def convert_depth_fields(raw, frames: fr.FrameConfig, water_density: float = WAT
     t = np.empty(k)
     depth = np.full(k, np.nan)
     var = np.full(k, np.nan)
+    low_pressure = np.zeros(k, dtype=bool)
+    # An absolute pressure below a quarter of the atmosphere's (the air at 10 km) or a gauge
+    # pressure below minus one atmosphere cannot come from a sensor in water or at its surface.
+    p_min = 0.25 * atmospheric_pressure if atmospheric_pressure > 0 else -ATMOSPHERIC_PA
     for i, (ti, f) in enumerate(raw):
         t[i] = ti
         if f["pressure"] is not None:
+            low_pressure[i] = bool(f["pressure"] < p_min)
             depth[i] = pressure_to_depth(f["pressure"], water_density, atmospheric_pressure)
             var[i] = pressure_variance_to_depth(f["pressure_var"], water_density)
         elif f["depth"] is not None:
@@ -871,7 +1006,10 @@ def convert_depth_fields(raw, frames: fr.FrameConfig, water_density: float = WAT
             depth[i] = -fr.world_to_enu_position(np.asarray(f["position"], float), frames)[2]
             var[i] = f["z_var"]
     var = np.where(np.isfinite(var) & (var > 0), var, np.nan)
-    return {"t": t, "depth": depth, "var": var, "keep": np.isfinite(depth)}
+    finite = np.isfinite(depth)
+    with np.errstate(invalid="ignore"):
+        implausible = finite & ((depth > DEPTH_MAX_M) | (depth < -DEPTH_MAX_ABOVE_SURFACE_M) | low_pressure)
+    return {"t": t, "depth": depth, "var": var, "keep": finite & ~implausible, "implausible": implausible}
 
 
 def _convert_truth(raw, frames: fr.FrameConfig, report: dict, t_record=None,
@@ -881,6 +1019,14 @@ def _convert_truth(raw, frames: fr.FrameConfig, report: dict, t_record=None,
     fields = [r[1] for r in raw]
     fix = np.array([f["fix"] for f in fields], dtype=bool)
     report["truth_dropped_no_fix"] = int(np.count_nonzero(~fix))
+    if k and fields[0]["latlonalt"] is not None:  # a NavSatFix reference: judged as fixes are
+        invalid = np.array([bool(f["fix"]) and bool(navsat_problem({"status": None, "latlonalt": f["latlonalt"]}))
+                            for f in fields], dtype=bool)
+        if np.any(invalid):
+            report["truth_dropped_invalid"] = int(np.count_nonzero(invalid))
+            report["notes"].append(f"reference: {report['truth_dropped_invalid']} NavSatFix messages with an "
+                                   "impossible latitude, longitude or altitude were dropped")
+            fix &= ~invalid
     xy = np.full((k, 2), np.nan)
     yaw = np.full(k, np.nan)
     v_body = np.full((k, 2), np.nan)
