@@ -19,6 +19,7 @@ add_library(gridnav_core STATIC
   src/estimator/grid_cell_estimate.cpp
   src/estimator/heading_buffer.cpp
   src/estimator/rts_smoother.cpp
+  src/estimator/procrustes.cpp
   src/estimator/streaming_estimator.cpp
   src/estimator/velocity_integrator.cpp
   src/estimator/vertical_channel.cpp
