@@ -131,6 +131,40 @@ def test_angle_components_may_be_kept_wrapped():
         _core.RtsSmoother(2, angles=[2])
 
 
+def test_nothing_is_carried_back_across_a_reset():
+    """A fusion history with a reset (a re-alignment) at point 5, 100 m away: the smoothed points
+    before it equal the smoothing of the history up to it alone (the jump is not carried back)."""
+    from gridnav.smoother import PREDICT, RESET, UPDATE, smooth_fusion_history
+    rng = np.random.default_rng(2)
+    steps = []
+    x, P = np.zeros(4), np.eye(4)
+    Q = np.diag([0.1, 0.1, 1e-4, 1e-6])
+    for k in range(9):
+        x, P = x + rng.normal(scale=0.1, size=4), P + Q
+        steps.append((PREDICT, float(k), x.copy(), P.copy(), Q))
+        if k in (2, 7):  # a fix: the position known to 1 m
+            K = P[:, :2] @ np.linalg.inv(P[:2, :2] + np.eye(2))
+            x = x + K @ (rng.normal(size=2) - x[:2])
+            P = (np.eye(4) - K @ np.eye(2, 4)) @ P
+            steps.append((UPDATE, k + 0.5, x.copy(), P.copy(), np.zeros((4, 4))))
+        if k == 5:
+            x = x + np.array([100.0, 0.0, 0.0, 0.0])
+            P = np.diag([1.0, 1.0, P[2, 2], P[3, 3]])
+            steps.append((RESET, k + 0.5, x.copy(), P.copy(), np.zeros((4, 4))))
+
+    def history(rows):
+        return {"kind": np.array([r[0] for r in rows]), "t": np.array([r[1] for r in rows]),
+                "x": np.array([r[2] for r in rows]), "P": np.array([r[3] for r in rows]),
+                "Q": np.array([r[4] for r in rows]), "F": np.broadcast_to(np.eye(4), (len(rows), 4, 4))}
+
+    whole = smooth_fusion_history(history(steps))
+    cut = next(i for i, r in enumerate(steps) if r[1] == 5.0)  # point 5's prediction
+    before = smooth_fusion_history(history(steps[:cut]))
+    np.testing.assert_allclose(whole.x[:5], before.x, atol=1e-12)
+    np.testing.assert_allclose(whole.P[:5], before.P, atol=1e-12)
+    assert np.all(np.abs(whole.x[:5, 0]) < 10.0)  # the 100 m jump stayed after the reset
+
+
 def test_nees_of_a_correctly_specified_linear_case_lies_within_its_chi_square_bounds():
     """200 independent runs of a 2-D random walk observed in noise: the filter's and the smoother's
     NEES (gridnav.metrics.consistency) at one time over the runs average chi2(2 R) / R, inside its
@@ -184,11 +218,9 @@ def test_consistency_against_withheld_fixes_adds_the_fix_covariance():
 
 @pytest.fixture(scope="module")
 def smoothed_run(tmp_path_factory):
-    scenario = tmp_path_factory.mktemp("scenario") / "short.toml"
-    scenario.write_text('base = "survey_usbl"\n[path]\nlanes = 2\nlane_length_m = 20.0\n'
-                        '[dive]\nsurface_start_s = 10.0\nsurface_end_s = 10.0\n')
+    """harbour_gnss (4 min, GNSS at 2 Hz, AHRS 20 deg off plus a wander), one fix per 20 s fed."""
     out = tmp_path_factory.mktemp("sim") / "out"
-    assert cli.main(["simulate", str(scenario), "--seed", "2", "-o", str(out), "--fix-period", "20", "--smooth",
+    assert cli.main(["simulate", "harbour_gnss", "--seed", "1", "-o", str(out), "--fix-period", "20", "--smooth",
                      "--tum", "-q", "--param", "settle_steps=50"]) == 0
     return out
 

@@ -1320,7 +1320,8 @@ class StreamingEstimator:
         """
         The fusion's recorded history (record_fusion_history) as a dict of arrays over its m steps, or
         None when the fusion is off: t (m,) s (the fix or DVL sample that made the step), kind (m,) 0 a
-        prediction (an interval, or a gap's unknown motion), 1 an update (a fix taken); x (m, 4) the
+        prediction (an interval, or a gap's unknown motion), 1 an update (a fix taken), 2 a reset (a
+        re-alignment or recovery, the alignment, a position-only update before it); x (m, 4) the
         total state after the step [x (m), y (m), heading offset (rad), DVL scale]; P (m, 4, 4) its
         covariance; F, Q (m, 4, 4): the error state's transition and process noise (an update: I, 0).
         """

@@ -26,7 +26,7 @@ from . import _core
 __all__ = ["SmoothedHistory", "smooth_fusion_history", "smoothed_at"]
 
 #: History step kinds (gridnav::FusionHistoryStep::Kind).
-PREDICT, UPDATE = 0, 1
+PREDICT, UPDATE, RESET = 0, 1, 2
 
 
 @dataclass
@@ -48,7 +48,10 @@ def smooth_fusion_history(history: Mapping[str, np.ndarray]) -> SmoothedHistory:
     Each prediction starts a time point (its x, P are the point's prediction, its F the
     transition from the point before); the last step of a point (an update, if a fix came, else
     the prediction itself) is the point's filtered state.  A history that begins with an
-    update (a fix before the first interval) takes it as the first point's filtered state.
+    update (a fix before the first interval) takes it as the first point's filtered state.  A
+    point with a reset (a state the fusion set by other means than a Kalman update: a
+    re-alignment, its alignment, a position-only update before it) starts a new segment: the
+    pass runs over each segment on its own, so nothing is carried back across a reset.
     Raises ValueError for an empty history, and (from the core) for non-finite entries."""
     kind = np.asarray(history["kind"], dtype=int)
     m = len(kind)
@@ -65,8 +68,14 @@ def smooth_fusion_history(history: Mapping[str, np.ndarray]) -> SmoothedHistory:
     starts[0] = True
     first = np.flatnonzero(starts)                 # the first step of each point
     last = np.r_[first[1:] - 1, m - 1]             # its last step: the filtered state
+    point_of_step = np.cumsum(starts) - 1
+    segment_starts = np.unique(np.r_[0, point_of_step[kind == RESET]])
+    bounds = np.r_[segment_starts, len(first)]
     smoother = _core.RtsSmoother(4, angles=[2])  # the heading offset may be kept wrapped
-    xs, Ps = smoother.smooth(F[first], x[first], P[first], x[last], P[last])
+    xs, Ps = np.empty((len(first), 4)), np.empty((len(first), 4, 4))
+    for a, b in zip(bounds[:-1], bounds[1:]):
+        f, e = first[a:b], last[a:b]
+        xs[a:b], Ps[a:b] = smoother.smooth(F[f], x[f], P[f], x[e], P[e])
     return SmoothedHistory(t=t[last], x=xs, P=Ps, x_filt=x[last], P_filt=P[last])
 
 

@@ -179,7 +179,7 @@ FixGate::Result GridKalmanFusion::apply_fix(const Eigen::Vector2d& z, const Eige
     if (pairs_.size() > kMaxPairs) pairs_.erase(pairs_.begin());
     try_alignment();
     // The position-only update, or the alignment that replaced the state (eqs. 104-106).
-    record(FusionHistoryStep::Kind::kUpdate, own_->position(), Matrix4d::Identity(), Matrix4d::Zero());
+    record(FusionHistoryStep::Kind::kReset, own_->position(), Matrix4d::Identity(), Matrix4d::Zero());
     return result;
   }
   const Eigen::Matrix2d S = P_.topLeftCorner<2, 2>() + R;
@@ -215,7 +215,7 @@ FixGate::Result GridKalmanFusion::apply_fix(const Eigen::Vector2d& z, const Eige
       P_(2, 2) = result.rotation_var;
     }
     M_.setZero();
-    record(FusionHistoryStep::Kind::kUpdate, own_->position(), Matrix4d::Identity(), Matrix4d::Zero());
+    record(FusionHistoryStep::Kind::kReset, own_->position(), Matrix4d::Identity(), Matrix4d::Zero());
   }
   return result;
 }

@@ -61,13 +61,15 @@ struct FusionParams {
 };
 
 /// One entry of the fusion's history (GridKalmanFusion::record_history): an interval's (or a
-/// gap's) prediction, or a fix's update.  x: the total state after the step, [position (m, ENU),
+/// gap's) prediction, a fix's update, or a reset: a state set by other means than a Kalman update
+/// (a re-alignment or recovery, the alignment, a position-only update before it), across which the
+/// smoother does not pass information.  x: the total state after the step, [position (m, ENU),
 /// heading offset psi_o (rad), DVL scale s]; P its covariance.  A prediction's F and Q are the
 /// error state's transition and process noise (eq. 79; a gap: F = I, Q its unknown motion); an
 /// update has F = I, Q = 0.  t (s): stamped by the caller (stamp_history), NaN until then.
 /// The offline smoother (gridnav.smoother, RtsSmoother) runs over this history.
 struct FusionHistoryStep {
-  enum class Kind { kPredict = 0, kUpdate = 1 };
+  enum class Kind { kPredict = 0, kUpdate = 1, kReset = 2 };
   Kind kind = Kind::kPredict;
   double t = std::numeric_limits<double>::quiet_NaN();
   Eigen::Matrix<double, 4, 4> F = Eigen::Matrix<double, 4, 4>::Identity();
