@@ -127,7 +127,8 @@ def cmd_simulate(args) -> int:
     from .fixes import check_fix_period
     run = run_scenario(args.scenario, args.output, seed=args.seed, overrides=overrides or None,
                        config=_estimator_config(args), bag=args.bag, show_progress=not args.quiet,
-                       animate=args.animate, fix_period=check_fix_period(args.fix_period), tum=args.tum)
+                       animate=args.animate, fix_period=check_fix_period(args.fix_period), tum=args.tum,
+                       bag_frames=_bag_frames(args))
     _print_table({run.name: run.entry})
     for note in run.notes:
         print(note)
@@ -135,11 +136,37 @@ def cmd_simulate(args) -> int:
     return 0
 
 
+def _sensor_frames(args) -> dict:
+    """FrameConfig keywords of --dvl-frames / --imu-frames (those given), checked."""
+    from .io import frames as fr
+    out = {}
+    if getattr(args, "dvl_frames", None):
+        out["dvl_body"] = fr.parse_dvl_frames(args.dvl_frames)
+    if getattr(args, "imu_frames", None):
+        out["imu_world"], out["imu_body"] = fr.parse_imu_frames(args.imu_frames)
+    return out
+
+
+def _bag_frames(args):
+    """simulate's --bag-dvl-frames / --bag-imu-frames as a FrameConfig (None: neither given)."""
+    from .io import FrameConfig
+    from .io import frames as fr
+    kw = {}
+    if args.bag_dvl_frames:
+        kw["dvl_body"] = fr.parse_dvl_frames(args.bag_dvl_frames, "--bag-dvl-frames")
+    if args.bag_imu_frames:
+        kw["imu_world"], kw["imu_body"] = fr.parse_imu_frames(args.bag_imu_frames, "--bag-imu-frames")
+    if (kw or args.bag_imu_frames) and args.bag is None:
+        raise ValueError("--bag-dvl-frames and --bag-imu-frames apply with --bag")
+    return FrameConfig(**kw) if kw else None
+
+
 def _frames(args):
     from .io import FrameConfig, Mounting
     return FrameConfig(world=args.world or "enu", body=args.body or "flu",
                        dvl_mounting=Mounting.parse(args.dvl_mounting) if args.dvl_mounting else Mounting(),
-                       imu_mounting=Mounting.parse(args.imu_mounting) if args.imu_mounting else Mounting())
+                       imu_mounting=Mounting.parse(args.imu_mounting) if args.imu_mounting else Mounting(),
+                       **_sensor_frames(args))
 
 
 def _csv_mapping(args):
@@ -150,6 +177,13 @@ def _csv_mapping(args):
     mapping = load_mapping(args.csv_mapping or "default")
     overrides = {k: getattr(args, k) for k in ("world", "body", "dvl_mounting", "imu_mounting")
                  if getattr(args, k, None)}
+    if getattr(args, "world", None) or getattr(args, "body", None):
+        # --world/--body set both sensors: the mapping's per-sensor conventions give way to them
+        overrides.update(dvl_frames="", imu_frames="")
+    _sensor_frames(args)  # checked, naming the option
+    for key in ("dvl_frames", "imu_frames"):
+        if getattr(args, key, None):
+            overrides[key] = getattr(args, key)
     if getattr(args, "fix_std", None) is not None:
         overrides["fixes_std"] = float(args.fix_std)
     return dataclasses.replace(mapping, **overrides) if overrides else mapping
@@ -242,7 +276,8 @@ def _load(args, path: Path, config, frames, mapping, fix_options=None):
 
 #: replay's reader options (argparse destinations): how a log is read.  fix_period is applied when
 #: the estimators run (gridnav.experiment.evaluate), not by the reader.
-READER_KEYS = ("dvl_topic", "imu_topic", "truth_topic", "world", "body", "dvl_mounting", "imu_mounting",
+READER_KEYS = ("dvl_topic", "imu_topic", "truth_topic", "world", "body", "dvl_frames", "imu_frames",
+               "dvl_mounting", "imu_mounting",
                "receive_time", "csv_mapping", "run", "fix_topic", "fix_std", "datum", "depth_topic",
                "water_density", "atmospheric_pressure", "fix_period")
 
@@ -790,6 +825,15 @@ TUM_HELP = ("also write each estimator's trajectory (grid.tum, ekf.tum, dead_rec
             "reference (reference.tum) in TUM format, for evo_ape / evo_rpe")
 
 
+def frame_options(p) -> None:
+    """--dvl-frames and --imu-frames: per-sensor conventions over --world/--body."""
+    p.add_argument("--dvl-frames", default=None, metavar="BODY",
+                   help="the DVL's own axes, frd or flu (a Water Linked A50: frd); default --body")
+    p.add_argument("--imu-frames", default=None, metavar="WORLD/BODY",
+                   help="the IMU's conventions, e.g. ned/frd (ArduSub's raw IMU) or enu/flu (REP-103, the "
+                        "autopilot bridge); default --world/--body")
+
+
 def reader_options(p) -> None:
     """replay's reader options (shared by sweep and tune) and --fail-fast."""
     p.add_argument("--dvl-topic", default=None)
@@ -799,6 +843,7 @@ def reader_options(p) -> None:
                    help="world frame of IMU orientations (bags: default enu; CSV: overrides the mapping)")
     p.add_argument("--body", choices=["flu", "frd"], default=None,
                    help="axis convention of the sensors (bags: default flu; CSV: overrides the mapping)")
+    frame_options(p)
     p.add_argument("--dvl-mounting", default=None, help='e.g. "0,0,180deg" or "quat:0,0,1,0"')
     p.add_argument("--imu-mounting", default=None)
     p.add_argument("--receive-time", action="store_true", help="use bag receive time instead of header stamps")
@@ -864,6 +909,12 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--set", action="append", metavar="KEY=VALUE", help="scenario override, e.g. dvl.rate_hz=5")
     p.add_argument("--bag", default=None,
                    help="also write the run as a ROS 1 bag (stamps from 1000 s: ROS time 0 means unset)")
+    p.add_argument("--bag-dvl-frames", default=None, metavar="BODY",
+                   help="axes of the bag's DVL messages (/dvl/data A50 and /dvl/twist): flu (default) or frd "
+                        "(as a Water Linked A50 publishes)")
+    p.add_argument("--bag-imu-frames", default=None, metavar="WORLD/BODY",
+                   help="conventions of the bag's /imu/data: enu/flu (default, REP-103) or ned/frd (ArduSub's "
+                        "raw IMU); fixes, truth and odometry stay ENU")
     p.add_argument("--animate", action="store_true", help="also write a GIF of the network activity")
     p.add_argument("--fix-period", type=float, default=None, metavar="S",
                    help="feed at most one of the scenario's position fixes per S seconds (the first in each "
@@ -964,6 +1015,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--truth-topic", default=None, help='reference topic ("" for none)')
     p.add_argument("--world", choices=["enu", "ned"], default=None)
     p.add_argument("--body", choices=["flu", "frd"], default=None)
+    frame_options(p)
     p.add_argument("--dvl-mounting", default=None)
     p.add_argument("--imu-mounting", default=None)
     p.add_argument("--receive-time", action="store_true", help="use bag receive time instead of header stamps")

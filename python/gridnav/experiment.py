@@ -324,14 +324,15 @@ def _stats_notes(run: RunOutput) -> List[str]:
 def run_scenario(name_or_path: str, out_dir, seed: Optional[int] = None, overrides: Optional[dict] = None,
                  config: Optional[EstimatorConfig] = None, bag: Optional[str] = None, show_progress: bool = True,
                  write_metrics: bool = True, animate: bool = False, fix_period: Optional[float] = None,
-                 tum: bool = False) -> RunOutput:
+                 tum: bool = False, bag_frames=None) -> RunOutput:
     """Simulate one scenario, run the estimators (with the scenario's fixes and depth, at most one
     fix per fix_period s where given), write its artefacts into out_dir (with tum, also each
     estimator's trajectory and the reference in TUM format, gridnav.io.tum).
 
     out_dir is built as a whole and swapped in at the end (:func:`gridnav.outputs.staged_folder`):
     a failure leaves a previous output there as it was. A bag path inside out_dir is written
-    into the new folder."""
+    into the new folder, in the conventions of bag_frames (a gridnav.io.FrameConfig; default
+    ENU/FLU for every sensor)."""
     from .progress import ProgressBar
     from .sim import load_scenario, simulate
 
@@ -349,7 +350,10 @@ def run_scenario(name_or_path: str, out_dir, seed: Optional[int] = None, overrid
         if bag:
             from .io import write_bag
             bag_path = stage / bag_inside if bag_inside is not None else Path(bag)
-            write_bag(log.shifted(BAG_START_S), bag_path)
+            if bag_frames is None:
+                write_bag(log.shifted(BAG_START_S), bag_path)
+            else:
+                write_bag(log.shifted(BAG_START_S), bag_path, bag_frames)
             files.append(str(bag_path))
         run = evaluate(log, config, progress=ProgressBar(f"estimate {scenario.name}", show_progress),
                        n_snapshots=60 if animate else 6, fix_period=fix_period)

@@ -72,6 +72,12 @@ frames:
   dvl_mounting: identity
   # Same for the IMU (R_body_imu).
   imu_mounting: identity
+  # Per-sensor conventions, over world/body ("": the shared ones): the DVL's own axes
+  # (frd | flu; a Water Linked A50: frd) and the IMU's WORLD/BODY (ned/frd: ArduSub's raw IMU;
+  # enu/flu: REP-103, as the autopilot's ROS bridge publishes). BlueROV2: dvl_frames: frd,
+  # imu_frames: enu/flu (docs/bluerov2.md).
+  dvl_frames: ""
+  imu_frames: ""
 
 # ---------------------------------------------------------------------------- outputs
 # Frame ids of ~grid/odom, ~ekf/odom and ~fusion/odom (nav_msgs/Odometry): pose in odom_frame,

@@ -11,6 +11,7 @@ TOML layout (every key optional; an empty string means "no such column")::
     name = "my_logs"
     description = "free text"
     [frames]     world = "enu"|"ned"   body = "flu"|"frd"   dvl_mounting = "0,0,180deg"   imu_mounting = "identity"
+                 dvl_frames = "frd"|"flu"   imu_frames = "ned/frd"|"enu/flu"|...  (per sensor; "": world/body)
     [dvl]        time_column  time_unit ("s"|"ms"|"us"|"ns")  velocity_columns = [x, y, z]
                  velocity_unit ("m/s"|"cm/s"|"mm/s")  valid_column  std_columns = [x, y, z]
                  fom_column  altitude_column  velocity_std (m/s, where the file gives none)
@@ -24,8 +25,9 @@ TOML layout (every key optional; an empty string means "no such column")::
     [files]      dvl_suffix = "_dvl.csv"  heading_suffix = "_ahrs.csv"  reference_suffix = "_reference.csv"
                  fixes_suffix = "_fixes.csv"  depth_suffix = "_depth.csv"
 
-Conventions: velocities are in the DVL frame with the ``body`` convention; yaw, roll and pitch
-are the ZYX Euler angles of the AHRS frame in the ``world`` frame (``body`` axes), converted
+Conventions: velocities are in the DVL frame with the ``body`` convention (``dvl_frames`` where
+given); yaw, roll and pitch are the ZYX Euler angles of the AHRS frame in the ``world`` frame
+(``body`` axes; ``imu_frames = "WORLD/BODY"`` where given), converted
 with the same chain as bag IMU messages (:mod:`gridnav.io.frames`); a yaw-rate column is the
 rate about the AHRS z axis. Reference x, y (m) and yaw are in the ``world`` frame.
 Position fixes: x, y and z (m, optional) in the ``world`` frame (converted to ENU: a NED fix
@@ -110,6 +112,8 @@ class CsvMapping:
     body: str = "flu"
     dvl_mounting: str = "identity"
     imu_mounting: str = "identity"
+    dvl_frames: str = ""
+    imu_frames: str = ""
     # DVL file
     dvl_time_column: str = "time"
     dvl_time_unit: str = "s"
@@ -210,8 +214,12 @@ class CsvMapping:
 
     def frames(self) -> fr.FrameConfig:
         """The FrameConfig this mapping describes."""
+        dvl_body = fr.parse_dvl_frames(self.dvl_frames, "[frames] dvl_frames") if self.dvl_frames else None
+        imu_world, imu_body = (fr.parse_imu_frames(self.imu_frames, "[frames] imu_frames")
+                               if self.imu_frames else (None, None))
         return fr.FrameConfig(world=self.world, body=self.body, dvl_mounting=self.dvl_mounting,
-                              imu_mounting=self.imu_mounting)
+                              imu_mounting=self.imu_mounting, dvl_body=dvl_body,
+                              imu_world=imu_world, imu_body=imu_body)
 
     def dvl_columns(self) -> List[str]:
         """Every DVL-file column this mapping reads."""
@@ -273,6 +281,7 @@ _TOML_KEYS: Dict[Tuple[Optional[str], str], str] = {
     (None, "name"): "name", (None, "description"): "description",
     ("frames", "world"): "world", ("frames", "body"): "body",
     ("frames", "dvl_mounting"): "dvl_mounting", ("frames", "imu_mounting"): "imu_mounting",
+    ("frames", "dvl_frames"): "dvl_frames", ("frames", "imu_frames"): "imu_frames",
     ("dvl", "time_column"): "dvl_time_column", ("dvl", "time_unit"): "dvl_time_unit",
     ("dvl", "velocity_columns"): "velocity_columns", ("dvl", "velocity_unit"): "velocity_unit",
     ("dvl", "valid_column"): "valid_column", ("dvl", "std_columns"): "velocity_std_columns",

@@ -16,8 +16,11 @@ Conventions used throughout (and in the docstrings below):
   z down; the Water Linked A50 and ArduSub use FRD with NED). ``R_FLU_FRD = diag(1, -1, -1)``,
   a 180 deg roll, its own inverse.
 
-The chain (``C = R_FLU_FRD`` when ``frames.body == "frd"``, else identity;
-``A = R_ENU_NED`` when ``frames.world == "ned"``, else identity):
+The chain (``C = R_FLU_FRD`` when the sensor's body convention is ``"frd"``, else identity;
+``A = R_ENU_NED`` when the IMU's world convention is ``"ned"``, else identity). Each sensor has
+its own conventions: the DVL's body convention is ``frames.dvl_frames`` (``dvl_body``, default
+``body``), the IMU's ``frames.imu_frames`` (``imu_world``/``imu_body``, default ``world``/
+``body``); positions and odometry use ``world``/``body``:
 
 - DVL velocity, sensor frame to vehicle body FLU::
 
@@ -357,17 +360,28 @@ def _as_mounting(value, name: str) -> Mounting:
 class FrameConfig:
     """Conventions of a log's sensors, applied when converting into world ENU / body FLU.
 
-    world: "enu" | "ned", the world frame IMU orientations (and reference poses) are given in.
-    body: "flu" | "frd", the axis convention of the sensors' own frames (DVL velocity, IMU
-    angular velocity and orientation, odometry twist).
+    world: "enu" | "ned", the world frame of position fixes, reference poses and (unless
+    ``imu_world`` says otherwise) IMU orientations.
+    body: "flu" | "frd", the axis convention of the sensors' own frames (odometry twist and,
+    unless ``dvl_body`` / ``imu_body`` say otherwise, DVL velocity and IMU angular velocity and
+    orientation).
     dvl_mounting, imu_mounting: :class:`Mounting` (or a string for :meth:`Mounting.parse`),
     R_body_sensor after the body-convention flip; see the module docstring for the chain.
+    dvl_body: "flu" | "frd" | None, the DVL's own axis convention (a Water Linked A50: "frd");
+    None: ``body``.
+    imu_world, imu_body: the IMU's world ("enu" | "ned") and body ("flu" | "frd") conventions
+    (an ArduSub autopilot's raw IMU: "ned", "frd"; its REP-103 bridge: "enu", "flu"); None:
+    ``world`` / ``body``. These are what ``--dvl-frames`` and ``--imu-frames`` set: a vehicle
+    whose DVL and IMU publish in different conventions.
     """
 
     world: str = "enu"
     body: str = "flu"
     dvl_mounting: Mounting = field(default_factory=Mounting)
     imu_mounting: Mounting = field(default_factory=Mounting)
+    dvl_body: Optional[str] = None
+    imu_world: Optional[str] = None
+    imu_body: Optional[str] = None
 
     def __post_init__(self) -> None:
         world = str(self.world).lower()
@@ -378,6 +392,15 @@ class FrameConfig:
             raise ValueError(f"body must be one of {BODY_FRAMES}, got {self.body!r}")
         object.__setattr__(self, "world", world)
         object.__setattr__(self, "body", body)
+        for name, allowed in (("dvl_body", BODY_FRAMES), ("imu_world", WORLD_FRAMES),
+                              ("imu_body", BODY_FRAMES)):
+            value = getattr(self, name)
+            if value is None:
+                continue
+            if str(value).lower() not in allowed:
+                raise ValueError(f"{name} must be one of {allowed} (or None: the shared "
+                                 f"setting), got {value!r}")
+            object.__setattr__(self, name, str(value).lower())
         object.__setattr__(self, "dvl_mounting", _as_mounting(self.dvl_mounting, "dvl_mounting"))
         object.__setattr__(self, "imu_mounting", _as_mounting(self.imu_mounting, "imu_mounting"))
 
@@ -392,19 +415,73 @@ class FrameConfig:
         return R_FLU_FRD.copy() if self.body == "frd" else _IDENTITY.copy()
 
     @property
+    def dvl_frames(self) -> str:
+        """The DVL's axis convention in effect: ``dvl_body`` or ``body``."""
+        return self.dvl_body or self.body
+
+    @property
+    def imu_frames(self) -> Tuple[str, str]:
+        """The IMU's (world, body) conventions in effect."""
+        return (self.imu_world or self.world, self.imu_body or self.body)
+
+    @property
+    def dvl_body_matrix(self) -> np.ndarray:
+        """C_dvl: DVL-convention vectors -> REP-103 (FLU) axes (3, 3)."""
+        return R_FLU_FRD.copy() if self.dvl_frames == "frd" else _IDENTITY.copy()
+
+    @property
+    def imu_world_matrix(self) -> np.ndarray:
+        """A_imu: the IMU's world-convention vectors -> ENU (3, 3)."""
+        return R_ENU_NED.copy() if self.imu_frames[0] == "ned" else _IDENTITY.copy()
+
+    @property
+    def imu_body_matrix(self) -> np.ndarray:
+        """C_imu: IMU-convention vectors -> REP-103 (FLU) axes (3, 3)."""
+        return R_FLU_FRD.copy() if self.imu_frames[1] == "frd" else _IDENTITY.copy()
+
+    @property
     def dvl_matrix(self) -> np.ndarray:
-        """M_dvl = R_body_dvl @ C: DVL sensor vectors -> body FLU (3, 3)."""
-        return self.dvl_mounting.matrix @ self.body_matrix
+        """M_dvl = R_body_dvl @ C_dvl: DVL sensor vectors -> body FLU (3, 3)."""
+        return self.dvl_mounting.matrix @ self.dvl_body_matrix
 
     @property
     def imu_matrix(self) -> np.ndarray:
-        """M_imu = R_body_imu @ C: IMU-frame vectors (angular velocity) -> body FLU (3, 3)."""
-        return self.imu_mounting.matrix @ self.body_matrix
+        """M_imu = R_body_imu @ C_imu: IMU-frame vectors (angular velocity) -> body FLU (3, 3)."""
+        return self.imu_mounting.matrix @ self.imu_body_matrix
+
+    @property
+    def per_sensor(self) -> bool:
+        """True when a per-sensor convention is set (dvl_body, imu_world or imu_body)."""
+        return any(v is not None for v in (self.dvl_body, self.imu_world, self.imu_body))
 
     def describe(self) -> str:
-        """One line for reports, e.g. ``world=ned body=frd dvl_mounting=0,0,180deg imu_mounting=identity``."""
-        return (f"world={self.world} body={self.body} dvl_mounting={self.dvl_mounting} "
+        """One line for reports, e.g. ``world=ned body=frd dvl_mounting=0,0,180deg imu_mounting=identity``
+        (with ``dvl_frames=frd imu_frames=enu/flu`` appended when per-sensor conventions are set)."""
+        text = (f"world={self.world} body={self.body} dvl_mounting={self.dvl_mounting} "
                 f"imu_mounting={self.imu_mounting}")
+        if self.per_sensor:
+            text += f" dvl_frames={self.dvl_frames} imu_frames={'/'.join(self.imu_frames)}"
+        return text
+
+
+def parse_dvl_frames(text: str, name: str = "--dvl-frames") -> str:
+    """The DVL's axis convention from ``"frd"`` or ``"flu"`` (a DVL velocity has no world frame)."""
+    value = str(text).strip().lower()
+    if value not in BODY_FRAMES:
+        raise ValueError(f"{name} must be one of {', '.join(BODY_FRAMES)} (the DVL's own axes; "
+                         f"a Water Linked A50 is frd), got {text!r}")
+    return value
+
+
+def parse_imu_frames(text: str, name: str = "--imu-frames") -> Tuple[str, str]:
+    """The IMU's (world, body) conventions from ``"WORLD/BODY"``: ``"ned/frd"``, ``"enu/flu"``
+    (also ``"ned/flu"``, ``"enu/frd"``; a comma works as the separator too)."""
+    parts = [p.strip().lower() for p in re.split(r"[/,]", str(text))]
+    if len(parts) != 2 or parts[0] not in WORLD_FRAMES or parts[1] not in BODY_FRAMES:
+        raise ValueError(f"{name} must be WORLD/BODY with WORLD one of {', '.join(WORLD_FRAMES)} "
+                         f"and BODY one of {', '.join(BODY_FRAMES)} (e.g. ned/frd for an ArduSub "
+                         f"IMU, enu/flu for REP-103), got {text!r}")
+    return parts[0], parts[1]
 
 
 # ---------------------------------------------------------------------------------------------
@@ -476,9 +553,13 @@ def body_velocity_to_dvl(v_body, cov_body, frames: FrameConfig) -> Tuple[np.ndar
     return _apply(m, np.asarray(v_body, float)), _congruence(m, np.asarray(cov_body, float))
 
 
-def _enu_body_matrices(q_xyzw, frames: FrameConfig, mounting: Mounting) -> np.ndarray:
+def _enu_body_matrices(q_xyzw, frames: FrameConfig, mounting: Mounting, imu: bool = True) -> np.ndarray:
+    """A @ R(q) @ C @ mounting.T; A and C the IMU's conventions (imu=True) or the shared ones."""
     r_world_sensor = quat_to_matrix(q_xyzw)
-    a, c = frames.world_matrix, frames.body_matrix
+    if imu:
+        a, c = frames.imu_world_matrix, frames.imu_body_matrix
+    else:
+        a, c = frames.world_matrix, frames.body_matrix
     return a @ r_world_sensor @ c @ mounting.matrix.T
 
 
@@ -506,7 +587,7 @@ def euler_to_body_rpy(roll, pitch, yaw, frames: FrameConfig):
     r, p, y = matrix_to_rpy(_enu_body_matrices(quat_from_rpy(roll, pitch, yaw), frames,
                                                 frames.imu_mounting))
     if frames.imu_mounting.is_identity:
-        y = wrap_angle(yaw) if frames.world == "enu" else ned_to_enu_yaw(yaw)
+        y = wrap_angle(yaw) if frames.imu_frames[0] == "enu" else ned_to_enu_yaw(yaw)
     return r, p, np.asarray(y, dtype=float)
 
 
@@ -517,7 +598,7 @@ def imu_orientation_to_yaw(q_xyzw, frames: FrameConfig):
 
 def pose_orientation_to_yaw(q_xyzw, frames: FrameConfig):
     """Yaw (rad, ENU) of a pose whose orientation is the body itself (odometry), no mounting."""
-    m = _enu_body_matrices(q_xyzw, frames, Mounting())
+    m = _enu_body_matrices(q_xyzw, frames, Mounting(), imu=False)
     yaw = np.arctan2(m[..., 1, 0], m[..., 0, 0])
     return float(yaw) if np.ndim(yaw) == 0 else yaw
 
@@ -545,7 +626,7 @@ def body_attitude_to_imu_orientation(roll, pitch, yaw, frames: FrameConfig) -> n
     R(q) = A.T @ R_enu_body @ R_body_imu @ C (A and C are their own inverses' transposes).
     """
     r_enu_body = rpy_to_matrix(roll, pitch, yaw)
-    a, c = frames.world_matrix, frames.body_matrix
+    a, c = frames.imu_world_matrix, frames.imu_body_matrix
     return matrix_to_quat(a.T @ r_enu_body @ frames.imu_mounting.matrix @ c)
 
 

@@ -659,7 +659,7 @@ USAGE = """usage: gridnav_node.py [__name:=NAME] [_PARAM:=VALUE ...] [TOPIC:=REM
 gridnav grid-cell localization node (ROS 1). Needs a running master (roscore).
 Private parameters (see ros1_node/config/gridnav.yaml for meaning, units, defaults):
   {node}
-  ~frames/{{world, body, dvl_mounting, imu_mounting}}
+  ~frames/{{world, body, dvl_mounting, imu_mounting, dvl_frames, imu_frames}}
   ~estimator/<any gridnav.pipeline.EstimatorConfig field>
 Example: gridnav_node.py _dvl_topic:=/dvl/data _publish_tf:=true _estimator/ekf:=false
 """

@@ -6,8 +6,8 @@ The private parameters of the node (``~name`` on the parameter server) are:
   pose), message type, time source, fix and depth conversion (fix_std, datum, water density,
   atmospheric pressure), frame ids, TF, image / diagnostics rates, sensor timeout, publisher
   queue size;
-- ``~frames/...``: :class:`gridnav.io.frames.FrameConfig` fields (world, body, dvl_mounting,
-  imu_mounting);
+- ``~frames/...``: :class:`gridnav.io.frames.FrameConfig` settings (world, body, dvl_mounting,
+  imu_mounting, and the per-sensor dvl_frames = "frd"|"flu", imu_frames = "WORLD/BODY");
 - ``~estimator/...``: :class:`gridnav.pipeline.EstimatorConfig` fields (network, integrator,
   EKF, sensor noise defaults, timing).  An absent field takes the EstimatorConfig default, so
   the node and ``gridnav replay`` agree on every default.
@@ -66,7 +66,7 @@ NODE_PARAMETERS: Dict[str, tuple] = {
     "publisher_queue_size": (100, int),
 }
 
-_FRAME_FIELDS = tuple(f.name for f in fields(FrameConfig))
+_FRAME_FIELDS = ("world", "body", "dvl_mounting", "imu_mounting", "dvl_frames", "imu_frames")
 _ESTIMATOR_FIELDS = {f.name: f for f in fields(EstimatorConfig)}
 _ESTIMATOR_DEFAULTS = EstimatorConfig()
 
@@ -337,6 +337,14 @@ class NodeSettings:
         for key in ("dvl_mounting", "imu_mounting"):
             if key in section:
                 values[key] = _mounting_text(f"frames/{key}", section[key])
+        # per-sensor conventions (an empty string: the shared world/body)
+        from gridnav.io.frames import parse_dvl_frames, parse_imu_frames
+        if section.get("dvl_frames", ""):
+            values["dvl_body"] = parse_dvl_frames(
+                _check_type("frames/dvl_frames", section["dvl_frames"], str), "parameter ~frames/dvl_frames")
+        if section.get("imu_frames", ""):
+            values["imu_world"], values["imu_body"] = parse_imu_frames(
+                _check_type("frames/imu_frames", section["imu_frames"], str), "parameter ~frames/imu_frames")
         try:
             return FrameConfig(**values)
         except ValueError as err:
@@ -365,6 +373,7 @@ class NodeSettings:
             return value
         out = {name: plain(getattr(self, name)) for name in NODE_PARAMETERS}
         out["frames"] = {"world": self.frames.world, "body": self.frames.body,
+                         "dvl_frames": self.frames.dvl_frames, "imu_frames": "/".join(self.frames.imu_frames),
                          "dvl_mounting": list(self.frames.dvl_mounting.rotation),
                          "imu_mounting": list(self.frames.imu_mounting.rotation)}
         out["estimator"] = {k: plain(v) for k, v in self.estimator.to_dict().items()}
