@@ -41,9 +41,10 @@ def fixes_at(t, source=None):
 
 # --- --fix-period ------------------------------------------------------------------------------
 
-def test_thin_fixes_keeps_the_first_fix_of_each_window_over_all_sources():
+def test_thin_fixes_keeps_the_first_fix_of_each_window_of_each_source():
     f = fixes_at([0.0, 0.5, 1.0, 3.2, 3.3, 9.9, 10.0], source=["usbl", "gps"] * 3 + ["usbl"])
-    np.testing.assert_array_equal(gf.thin_fixes(f, 3.0), [1, 0, 0, 1, 0, 1, 0])
+    # usbl at 0, 1, 3.3, 10 (windows 0, 0, 1, 3); gps at 0.5, 3.2, 9.9 (its own windows from 0.5: 0, 0, 3)
+    np.testing.assert_array_equal(gf.thin_fixes(f, 3.0), [1, 1, 0, 0, 1, 1, 1])
     np.testing.assert_array_equal(gf.thin_fixes(f, None), np.ones(7, bool))
     np.testing.assert_array_equal(gf.thin_fixes(f, 0.1), np.ones(7, bool))
     shifted = fixes_at([100.0, 102.9, 103.0])
@@ -64,15 +65,23 @@ def test_withheld_fixes_are_the_reference_without_truth(no_truth):
     # The metrics: the estimates at the withheld fixes' times, against them.
     r = run.result
     w = ~used & (f.t >= r.t[0]) & (f.t <= r.t[-1])
+    # flagged reference outliers (over the withheld fixes) are left out of max_error_m only
+    outlier = np.zeros(len(f), bool)
+    outlier[np.flatnonzero(~used)] = run.summary.ref_outliers
+    assert run.entry["reference_outliers"] == int(outlier[w].sum()) >= 1  # this survey has some
     for key, xy in (("grid", r.grid_xy), ("ekf", r.ekf_xy), ("fusion", r.fusion_xy), ("dead_reckoning", r.dr_xy)):
         at = np.c_[np.interp(f.t[w], r.t, xy[:, 0]), np.interp(f.t[w], r.t, xy[:, 1])]
         err = np.hypot(*(at - f.xyz[w, :2]).T)
         m = run.entry[key]
         assert m["rmse_m"] == pytest.approx(float(np.sqrt(np.mean(err ** 2))), rel=1e-12)
-        assert m["max_error_m"] == pytest.approx(float(err.max()), rel=1e-12)
+        assert m["max_error_m"] == pytest.approx(float(err[~outlier[w]].max()), rel=1e-12)
+        assert m["max_error_m"] < float(err.max())
+        assert m["median_error_m"] == pytest.approx(float(np.median(err)), rel=1e-12)
+        assert m["within_5m_pct"] == pytest.approx(100.0 * np.mean(err <= 5.0), rel=1e-12)
         assert m["final_error_m"] == pytest.approx(float(err[-1]), rel=1e-12)
         assert m["distance_m"] == pytest.approx(gm.path_length(r.dr_xy))  # not the noisy fixes' path
-    assert set(run.entry) == {"grid", "ekf", "fusion", "dead_reckoning", "grid_vs_dead_reckoning_pct"}
+    assert set(run.entry) == {"grid", "ekf", "fusion", "dead_reckoning", "grid_vs_dead_reckoning_pct",
+                              "reference_outliers"}
     # The estimators start at the first fed fix, with its std.
     cfg = r.config
     assert tuple(cfg.initial_position) == pytest.approx(tuple(f.xyz[0, :2]))

@@ -13,7 +13,8 @@ from gridnav.metrics import (
 )
 from gridnav.report import format_metres, format_percent, metrics_markdown_table, write_report
 
-M_KEYS = {"rmse_m", "max_error_m", "final_error_m", "drift_pct", "distance_m"}
+M_KEYS = {"rmse_m", "max_error_m", "final_error_m", "drift_pct", "distance_m",
+          "median_error_m", "p95_error_m", "within_1m_pct", "within_2m_pct", "within_5m_pct"}
 
 
 def straight_line():

@@ -87,7 +87,7 @@ def test_template_yaml_is_the_defaults_and_documents_every_parameter():
     params = yaml.safe_load(text)
     assert NodeSettings.from_params(params).as_dict() == NodeSettings().as_dict()
     names = list(NODE_PARAMETERS) + [f.name for f in dataclasses.fields(EstimatorConfig)]
-    names += ["world", "body", "dvl_mounting", "imu_mounting"]
+    names += ["world", "body", "dvl_mounting", "imu_mounting", "dvl_frames", "imu_frames"]
     for name in names:  # present, or commented out (gamma, covariances: None is their default)
         assert re.search(rf"^\s*#?\s*{name}:", text, re.M), f"{name} is not documented in {TEMPLATE}"
     assert set(params) == set(NODE_PARAMETERS) | {"frames", "estimator"}
@@ -95,6 +95,8 @@ def test_template_yaml_is_the_defaults_and_documents_every_parameter():
 
 @pytest.mark.parametrize("params, expected", [
     ({"publis_tf": True}, "unknown parameter(s) ['~publis_tf']"),
+    ({"frames": {"imu_frames": "ned"}}, "parameter ~frames/imu_frames must be WORLD/BODY"),
+    ({"frames": {"dvl_frames": "ned/frd"}}, "parameter ~frames/dvl_frames must be one of flu, frd"),
     ({"frames": {"world": "xyz"}}, "world must be one of ('enu', 'ned'), got 'xyz'"),
     ({"frames": {"dvl_mounting": "0,0,abc"}}, "'abc' is not a number"),
     ({"dvl_type": "geometry_msgs/Twist"}, "~dvl_type must be one of auto, geometry_msgs/TwistWithCovarianceStamped"),
@@ -152,6 +154,53 @@ def test_mounting_parameters_accept_strings_and_lists():
     np.testing.assert_array_equal(as_text.frames.dvl_matrix @ [1.0, 2.0, 0.0], [-1.0, 2.0, 0.0])
     with pytest.raises(ValueError, match="frames/imu_mounting as a list"):
         NodeSettings.from_params({"frames": {"imu_mounting": [0.0, 1.0]}})
+
+
+def test_per_sensor_frame_parameters_reach_the_conversion_chain():
+    s = NodeSettings.from_params({"frames": {"dvl_frames": "frd", "imu_frames": "ned/frd"}})
+    assert s.frames.dvl_frames == "frd" and s.frames.imu_frames == ("ned", "frd")
+    np.testing.assert_array_equal(s.frames.dvl_matrix, np.diag([1.0, -1.0, -1.0]))
+    assert yaw_from_quaternion([0, 0, 0, 1]) == 0.0
+    from gridnav.io.frames import imu_orientation_to_yaw
+    assert imu_orientation_to_yaw([0, 0, 0, 1], s.frames) == pytest.approx(math.pi / 2)  # NED north
+    assert s.as_dict()["frames"]["imu_frames"] == "ned/frd"
+
+
+class _Stat:
+    """The parts of diagnostic_updater.DiagnosticStatusWrapper the node's tasks use."""
+
+    def __init__(self):
+        self.level, self.message, self.values = None, None, {}
+
+    def summary(self, level, message):
+        self.level, self.message = level, message
+
+    def add(self, key, value):
+        self.values[key] = value
+
+
+def test_fix_diagnostics_warn_on_systematic_rejection(monkeypatch):
+    from types import SimpleNamespace
+    from gridnav_ros import node as node_module
+    keys = [f"{e}_fixes_{d}" for e in ("grid", "ekf", "fusion") for d in ("accepted", "rejected")]
+    stats = {k: 0 for k in keys} | {k: 0 for k in ("fixes_received", "fixes_invalid", "fixes_late",
+                                                    "fixes_too_old", "reruns", "grid_recoveries",
+                                                    "ekf_recoveries", "fusion_recoveries")}
+    counters = {k: 0 for k in ("fixes_no_fix_skipped", "fixes_nonfinite_skipped", "fixes_default_cov")}
+    logged = []
+    fake = SimpleNamespace(name="gridnav", _reported={}, settings=NodeSettings(fix_topics=("/gps/fix",)), _datum=None,
+                           _log_throttled=lambda key, log, text: logged.append(text))
+
+    def status(tally):
+        fake._diag_snapshot = {"stats": stats, "counters": counters, "fixes": {}, "fix_tally": tally}
+        return node_module.GridnavNode._fill_fix_status(fake, _Stat())
+
+    ok = status({"/gps/fix": {"grid": (20, 0), "ekf": (20, 0), "fusion": (20, 0)}})
+    assert ok.level == node_module.OK and "systematically" not in ok.message
+    bad = status({"/gps/fix": {"grid": (0, 20), "ekf": (1, 19), "fusion": (0, 20)}})
+    assert bad.level == node_module.WARN
+    assert "fixes from /gps/fix rejected systematically (grid 20 of 20" in bad.message
+    assert "likely cause" in bad.message and logged
 
 
 @pytest.fixture(scope="module")

@@ -124,10 +124,11 @@ def cmd_simulate(args) -> int:
         overrides["duration_s"] = args.duration
     if args.dvl_noise is not None:
         overrides["dvl.noise_std"] = args.dvl_noise
-    from .fixes import check_fix_period
+    from .fixes import FixSelection
+    selection = FixSelection.build(args.fix_period, args.holdout_topic or (), args.holdout_every)
     run = run_scenario(args.scenario, args.output, seed=args.seed, overrides=overrides or None,
                        config=_estimator_config(args), bag=args.bag, show_progress=not args.quiet,
-                       animate=args.animate, fix_period=check_fix_period(args.fix_period), tum=args.tum,
+                       animate=args.animate, fix_period=selection, tum=args.tum,
                        bag_frames=_bag_frames(args))
     _print_table({run.name: run.entry})
     for note in run.notes:
@@ -209,8 +210,9 @@ def _parse_datum(text):
 def _fix_options(args) -> dict:
     """The fix and depth options of replay, checked before any log is read: read_bag keywords
     (fix_topics, depth_topic, fix_std, datum, water_density, atmospheric_pressure; only those
-    given) and fix_period."""
-    from .fixes import check_fix_period
+    given) and fix_period (a gridnav.fixes.FixSelection of --fix-period, --holdout-topic and
+    --holdout-every)."""
+    from .fixes import FixSelection
     from .io.bag import check_depth_parameters, check_fix_std
     out = {}
     topics = getattr(args, "fix_topic", None) or []
@@ -242,7 +244,9 @@ def _fix_options(args) -> dict:
             out["water_density"] = rho
         if pressure is not None:
             out["atmospheric_pressure"] = p_atm
-    out["fix_period"] = check_fix_period(getattr(args, "fix_period", None))  # names --fix-period
+    out["fix_period"] = FixSelection.build(getattr(args, "fix_period", None),  # names the options
+                                           getattr(args, "holdout_topic", None) or (),
+                                           getattr(args, "holdout_every", None))
     return out
 
 
@@ -279,7 +283,9 @@ def _load(args, path: Path, config, frames, mapping, fix_options=None):
 READER_KEYS = ("dvl_topic", "imu_topic", "truth_topic", "world", "body", "dvl_frames", "imu_frames",
                "dvl_mounting", "imu_mounting",
                "receive_time", "csv_mapping", "run", "fix_topic", "fix_std", "datum", "depth_topic",
-               "water_density", "atmospheric_pressure", "fix_period")
+               "water_density", "atmospheric_pressure", "fix_period", "holdout_topic", "holdout_every")
+#: READER_KEYS that choose which fixes are fed (applied by evaluate, not by the reader).
+SELECTION_KEYS = ("fix_period", "holdout_topic", "holdout_every")
 
 
 def reader_namespace(options: Optional[dict] = None, quiet: bool = True) -> argparse.Namespace:
@@ -291,7 +297,8 @@ def reader_namespace(options: Optional[dict] = None, quiet: bool = True) -> argp
         raise ValueError(f"unknown reader option(s) {', '.join(unknown)}; accepted: {', '.join(READER_KEYS)}")
     args = build_parser().parse_args(["replay", "LOG", "-o", "OUT"])
     for key, value in options.items():
-        if key == "fix_topic" and isinstance(value, str):
+        if key in ("fix_topic", "holdout_topic", "fix_period") and isinstance(value, (str, int, float)) \
+                and not isinstance(value, bool):
             value = [value]
         setattr(args, key, value)
     args.quiet = quiet
@@ -306,7 +313,7 @@ def read_log(args, path: Path, config, frames, mapping, fix_options, cache=None)
     if cache is None:
         return build(), ""
     from .io.loader import is_bag
-    options = {k: getattr(args, k, None) for k in READER_KEYS if k != "fix_period"}
+    options = {k: getattr(args, k, None) for k in READER_KEYS if k not in SELECTION_KEYS}
     if is_bag(path):  # the bag reader fills DVL covariances from it
         options["default_dvl_std"] = config.default_dvl_std
     return cache.log(path, options, build)
@@ -351,7 +358,8 @@ def _write_run(folder: Path, run, log, record, path: Path, tum: bool = False) ->
     summary = {"log": display_path(path), "run_name": record.name, "reader": log.report,
                "warnings": list(record.warnings),
                "estimator": {k: v for k, v in run.result.stats.items() if k != "reader"},
-               "config": run.config.to_dict() if run.config is not None else None}
+               "config": run.config.to_dict() if run.config is not None else None,
+               "innovation": run.innovation}
     files.append(write_json(folder / "summary.json", summary, default=str))
     return files
 
@@ -402,6 +410,9 @@ def cmd_replay(args) -> int:
                         _warn("replay", f"{record.input}: {w}")
                     run = evaluate(log, config, progress=ProgressBar(f"estimate {record.name}", not args.quiet),
                                    fix_period=fix_options["fix_period"])
+                    for w in systematic_rejection_warnings(run):
+                        record.warnings.append(w)
+                        _warn("replay", f"{record.input}: {w}")
                     if single:
                         run_files = _write_run(stage, run, log, record, record.path, tum=args.tum)
                         record.folder = "."
@@ -464,6 +475,14 @@ def cmd_replay(args) -> int:
             print("gridnav replay: --strict: exit status 3 because of the warnings above", file=sys.stderr)
             return EXIT_WARNINGS
     return EXIT_OK
+
+
+def systematic_rejection_warnings(run) -> list:
+    """gridnav.fixes.systematic_rejections of a run's fed fixes (fixes.csv's decisions)."""
+    from . import fixes as gf
+    if run.fixes is None:
+        return []
+    return gf.systematic_rejections(gf.decision_tally(run.fix_table()))
 
 
 def _grid_option(items) -> dict:
@@ -568,7 +587,7 @@ def _sweep_inputs(args):
         overrides["duration_s"] = args.duration
     if (overrides or args.seeds) and not args.scenario:
         raise ValueError("--seeds, --set and --duration apply to --scenario")
-    sim_reader = {"fix_period": args.fix_period} if args.fix_period is not None else {}
+    sim_reader = {k: getattr(args, k) for k in SELECTION_KEYS if getattr(args, k, None) is not None}
     for name in args.scenario or []:
         for seed in parse_seeds(args.seeds or "1"):
             specs.append(LogSpec(name=f"{Path(name).stem}_seed{seed}", scenario=name, seed=seed,
@@ -825,6 +844,20 @@ TUM_HELP = ("also write each estimator's trajectory (grid.tum, ekf.tum, dead_rec
             "reference (reference.tum) in TUM format, for evo_ape / evo_rpe")
 
 
+def evaluation_options(p) -> None:
+    """--fix-period, --holdout-topic, --holdout-every: which fixes are fed and which withheld."""
+    p.add_argument("--fix-period", action="append", default=None, metavar="[SOURCE=]S",
+                   help="feed at most one fix per S seconds of each source (the first in each of its windows) and "
+                        "withhold the rest; SOURCE=S (repeatable) gives one source (a fix topic; simulated: usbl, "
+                        "gps) its own period, the plain S stays that of the others; without a truth the withheld "
+                        "fixes are the metrics' reference")
+    p.add_argument("--holdout-topic", action="append", default=None, metavar="SOURCE",
+                   help="feed none of this source's fixes (repeatable): all of them are the reference, the other "
+                        "sources are fed")
+    p.add_argument("--holdout-every", type=int, default=None, metavar="N",
+                   help="withhold every Nth fix of each source (N >= 2) as the reference, feed the others")
+
+
 def frame_options(p) -> None:
     """--dvl-frames and --imu-frames: per-sensor conventions over --world/--body."""
     p.add_argument("--dvl-frames", default=None, metavar="BODY",
@@ -869,9 +902,7 @@ def reader_options(p) -> None:
                    help="water density for FluidPressure depth, kg/m^3 (default 1025, sea water; fresh 997)")
     g.add_argument("--atmospheric-pressure", type=float, default=None, metavar="PA",
                    help="surface pressure for FluidPressure depth, Pa (default 101325; 0 for gauge pressure)")
-    g.add_argument("--fix-period", type=float, default=None, metavar="S",
-                   help="feed at most one fix per S seconds (the first in each window, over all sources) and "
-                        "withhold the rest: without a truth the withheld fixes are the metrics' reference")
+    evaluation_options(g)
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -916,9 +947,7 @@ def build_parser() -> argparse.ArgumentParser:
                    help="conventions of the bag's /imu/data: enu/flu (default, REP-103) or ned/frd (ArduSub's "
                         "raw IMU); fixes, truth and odometry stay ENU")
     p.add_argument("--animate", action="store_true", help="also write a GIF of the network activity")
-    p.add_argument("--fix-period", type=float, default=None, metavar="S",
-                   help="feed at most one of the scenario's position fixes per S seconds (the first in each "
-                        "window, over all sources) and withhold the rest (listed in fixes.csv)")
+    evaluation_options(p)
     p.add_argument("--tum", action="store_true", help=TUM_HELP)
     estimator_options(p)
     p.set_defaults(func=cmd_simulate)

@@ -70,6 +70,10 @@ class RunOutput:
     reference: str = ""
     #: The configuration the estimators ran with (the start aligned to the reference or first fix).
     config: Optional[EstimatorConfig] = None
+    #: Which fixes were fed (gridnav.fixes.FixSelection) and, per source and estimator, the
+    #: innovation statistics of the fed fixes (innovation_statistics).
+    selection: Optional[gf.FixSelection] = None
+    innovation: dict = field(default_factory=dict)
 
     def fix_table(self) -> dict:
         """The columns of fixes.csv (gridnav.fixes.fix_table)."""
@@ -93,7 +97,7 @@ def _reference_at(log: SensorLog, t: float) -> Optional[np.ndarray]:
 
 def evaluate(log: SensorLog, config: Optional[EstimatorConfig] = None, align_to_reference: bool = True,
              progress: Optional[Callable[[float], None]] = None, n_snapshots: int = 6,
-             fix_period: Optional[float] = None) -> RunOutput:
+             fix_period=None) -> RunOutput:
     """Run the estimators on a log and compute its metrics entry.
 
     With a reference and align_to_reference, the estimators start at the reference position
@@ -101,13 +105,17 @@ def evaluate(log: SensorLog, config: Optional[EstimatorConfig] = None, align_to_
     are fed, they start at the first fed fix (initial_position, initial_position_std from its
     covariance: :func:`gridnav.fixes.initial_from_fixes`) unless ``config.initial_position`` is
     not the default (0, 0); z starts at the first depth sample unless ``config.initial_z`` is
-    not 0. fix_period (s): feed at most one fix per window of this length and
-    withhold the rest (:mod:`gridnav.fixes`); withheld fixes are the reference when there is
-    no truth."""
+    not 0. fix_period: which fixes are fed, a :class:`gridnav.fixes.FixSelection` or a
+    ``--fix-period`` value (s, every source thinned on its own windows; or {source: s}): feed
+    at most one fix per window and withhold the rest (:mod:`gridnav.fixes`); withheld fixes are
+    the reference when there is no truth. A source the selection names must be one of the
+    log's fix sources (ValueError)."""
     import dataclasses
     config = config or EstimatorConfig()
     all_fixes = log.fixes if log.fixes is not None and len(log.fixes) else None
-    used = gf.thin_fixes(all_fixes, fix_period)
+    selection = gf.as_selection(fix_period)
+    selection.check_sources([] if all_fixes is None else all_fixes.source)
+    used = gf.thin_fixes(all_fixes, selection)
     fed = gf.subset_fixes(all_fixes, used)
     withheld = gf.subset_fixes(all_fixes, ~used)
     if all_fixes is not None and not np.all(used):
@@ -143,7 +151,13 @@ def evaluate(log: SensorLog, config: Optional[EstimatorConfig] = None, align_to_
         ref = dict(ref_t=log.truth.t, ref_xy=log.truth.xy)
         reference = "truth"
     elif withheld is not None and np.any((withheld.t >= result.t[0]) & (withheld.t <= result.t[-1])):
-        ref = dict(ref_t=withheld.t, ref_xy=withheld.xyz[:, :2], ref_points=True)
+        estimates = {"grid": result.grid_xy, "ekf": result.ekf_xy if config.ekf else result.dr_xy,
+                     "dead_reckoning": result.dr_xy}
+        if fusion is not None:
+            estimates["fusion"] = fusion
+        outliers = gm.flag_reference_outliers(withheld.t, withheld.xyz[:, :2], _fix_std(withheld), estimates,
+                                              result.t, result.dr_xy)
+        ref = dict(ref_t=withheld.t, ref_xy=withheld.xyz[:, :2], ref_points=True, ref_outliers=outliers)
         reference = "withheld fixes"
     else:
         ref, reference = {}, ""
@@ -154,8 +168,47 @@ def evaluate(log: SensorLog, config: Optional[EstimatorConfig] = None, align_to_
     entry = gm.summarize_run(summary)
     if not config.ekf:
         entry.pop("ekf", None)
-    return RunOutput(name=log.name, result=result, summary=summary, entry=entry, fixes=all_fixes, config=config,
-                     fix_used=used if all_fixes is not None else None, reference=reference)
+    out = RunOutput(name=log.name, result=result, summary=summary, entry=entry, fixes=all_fixes, config=config,
+                    fix_used=used if all_fixes is not None else None, reference=reference, selection=selection)
+    if all_fixes is not None:
+        out.innovation = innovation_statistics(out.fix_table(), config.fix_rejection_threshold)
+    return out
+
+
+def innovation_statistics(table: dict, gate: float) -> dict:
+    """{source: {estimator: {"fixes", "median_mahalanobis", "inside_gate_pct"}}} over the fed fixes
+    of a fixes.csv table (gridnav.fixes.fix_table) that the estimator decided on (a finite
+    Mahalanobis distance): the median distance and the percentage of fixes at or below the gate
+    (fix_rejection_threshold, in standard deviations). Consistent fixes and estimates give a
+    median near 1.18 (the median of a chi distribution with 2 degrees of freedom) and about 99.9 %
+    inside the default gate 3.717; a source far above both disagrees with the estimates (frames,
+    datum, heading offset, or its covariance is too small). Estimators that decided on none of a
+    source's fixes are left out."""
+    out: dict = {}
+    status = np.array(table["status"], dtype=object)
+    src = np.array(table["source"], dtype=object)
+    for source in dict.fromkeys(table["source"]):
+        rows = (src == source) & (status == "used")
+        per = {}
+        for name in gf.ESTIMATORS:
+            d = np.asarray(table[f"{name}_mahalanobis"], dtype=float)[rows] if rows.any() else np.empty(0)
+            d = d[np.isfinite(d)]
+            if d.size:
+                per[name] = {"fixes": int(d.size), "median_mahalanobis": float(np.median(d)),
+                             "inside_gate_pct": 100.0 * float(np.count_nonzero(d <= gate)) / d.size}
+        if per:
+            out[source] = per
+    return out
+
+
+def innovation_lines(stats: Optional[dict]) -> List[str]:
+    """One note per source of :func:`innovation_statistics`."""
+    lines = []
+    for source, per in (stats or {}).items():
+        parts = [f"{name} median {v['median_mahalanobis']:.2f}, {v['inside_gate_pct']:.1f} % inside the gate "
+                 f"({v['fixes']} fixes)" for name, v in per.items()]
+        lines.append(f"innovations of the fixes from {source} (Mahalanobis distance): " + "; ".join(parts))
+    return lines
 
 
 def write_trajectory_csv(path: Path, run: RunOutput, log: SensorLog) -> str:
@@ -268,26 +321,15 @@ def write_run_artefacts(out_dir: Path, run: RunOutput, log: SensorLog, tank=None
     return files
 
 
-#: A withheld fix this many of its own standard deviations from every estimate is noted as a
-#: likely outlier (it stays in the reference: without truth nothing can tell for sure).
-OUTLIER_SIGMA = 5.0
+#: A withheld fix this many of its own standard deviations from every estimate and from its
+#: neighbours is flagged as an outlier of the reference (gridnav.metrics.flag_reference_outliers).
+OUTLIER_SIGMA = gm.OUTLIER_SIGMA
 
 
-def _far_withheld(run: RunOutput) -> int:
-    """How many withheld fixes inside the run lie more than OUTLIER_SIGMA of their std from every estimate."""
-    r = run.result
-    idx = np.flatnonzero(~run.fix_used)
-    t = run.fixes.t[idx]
-    inside = (t >= r.t[0]) & (t <= r.t[-1])
-    idx, t = idx[inside], t[inside]
-    if not idx.size:
-        return 0
-    std = np.sqrt(0.5 * (run.fixes.cov[idx, 0, 0] + run.fixes.cov[idx, 1, 1]))
-    nearest = np.full(idx.size, np.inf)
-    for xy in run.summary.estimates().values():
-        _, err = gm.point_errors(r.t, xy, t, run.fixes.xyz[idx, :2])
-        nearest = np.minimum(nearest, err)
-    return int(np.count_nonzero(nearest > OUTLIER_SIGMA * std))
+def _fix_std(fixes: PositionFixes) -> np.ndarray:
+    """(k,) m: sqrt of the mean horizontal variance of each fix (a tiny floor where unusable)."""
+    var = 0.5 * (fixes.cov[:, 0, 0] + fixes.cov[:, 1, 1])
+    return np.sqrt(np.where(np.isfinite(var) & (var > 0), var, 1e-12))
 
 
 def config_differences(config: EstimatorConfig) -> List[str]:
@@ -305,13 +347,17 @@ def _stats_notes(run: RunOutput) -> List[str]:
         withheld = int(np.count_nonzero(~run.fix_used))
         notes.append(f"{run.name}: {len(run.fixes)} position fixes, {len(run.fixes) - withheld} fed to the "
                      f"estimators, {withheld} withheld; reference of the metrics: {run.reference or 'none'}.")
+        if run.selection is not None and not run.selection.is_all:
+            notes.append(f"{run.name}: fixes fed: {run.selection.describe()}.")
         notes += [f"{run.name}: {line}" for line in gf.counts_by_source(run.fix_table())]
         if run.reference == "withheld fixes":
-            far = _far_withheld(run)
+            far = int(run.entry.get(gm.OUTLIERS_KEY) or 0)
             if far:
-                notes.append(f"{run.name}: {far} withheld fixes lie more than {OUTLIER_SIGMA:g} of their own "
-                             "standard deviations from every estimate (likely outliers, e.g. USBL multipath): "
-                             "they are part of the reference and dominate max_error_m.")
+                notes.append(f"{run.name}: {far} withheld fixes flagged as outliers of the reference (more than "
+                             f"{OUTLIER_SIGMA:g} of their own standard deviations from every estimate and from "
+                             "where their neighbours put them, e.g. USBL multipath): left out of max_error_m "
+                             "(reference_outliers in metrics.json), kept in the other figures.")
+        notes += [f"{run.name}: {line}" for line in innovation_lines(run.innovation)]
     elif run.reference:
         notes.append(f"{run.name}: reference of the metrics: {run.reference}.")
     if run.config is not None:  # last: replay prints the first two notes of each run

@@ -1,14 +1,18 @@
 """Absolute position fixes in a run: withholding some (``--fix-period``) as an independent
 reference, the start at the first fix, and the per-fix table (``fixes.csv``).
 
-``--fix-period S``: the fixes are cut into windows of S seconds of measurement time, the first
-window starting at the first fix, and only the first fix of each window is fed to the
-estimators; the rest are withheld. The windows are shared by every source (at most one fix per
-S seconds in all, whichever sensor it comes from), so the estimators see the fix rate the
-option names. Withheld fixes are never seen by any estimator: where the log has no truth they
-are the reference of the metrics (errors of the estimates at the withheld fixes' times, see
-:mod:`gridnav.metrics`), so a log with GPS or USBL can be evaluated without ground truth. Their
-own noise (and outliers) are part of those errors.
+``--fix-period S``: each source's fixes are cut into windows of S seconds of measurement time,
+the first window starting at that source's first fix, and only the first fix of each window is
+fed to the estimators; the rest are withheld. Each source is thinned on its own (a USBL fix
+first in every window does not crowd out the GPS), and ``--fix-period SOURCE=S`` gives one
+source its own period (the plain number stays the period of the others; without one they are
+fed in full). ``--holdout-topic SOURCE``: none of that source's fixes is fed (all of them are the
+reference). ``--holdout-every N``: every Nth fix of each source (of those the periods left) is
+withheld. These make a :class:`FixSelection`. Withheld fixes are never seen by any estimator:
+where the log has no truth they are the reference of the metrics (errors of the estimates at the
+withheld fixes' times, see :mod:`gridnav.metrics`), so a log with GPS or USBL can be evaluated
+without ground truth. Their own noise is part of those errors; points flagged as outliers of the
+reference (:func:`gridnav.metrics.flag_reference_outliers`) are left out of the max error.
 
 Decisions (``fixes.csv``, one row per fix of the log, in measurement-time order): for a fed
 fix, what each estimator did (``gridnav.FixDecision``: ``accepted``, ``rejected`` (failed the
@@ -23,14 +27,17 @@ import csv
 import io
 import math
 from pathlib import Path
-from typing import Dict, List, Optional, Tuple
+from dataclasses import dataclass
+from typing import Dict, List, Optional, Sequence, Tuple, Union
 
 import numpy as np
 
 from .data import PositionFixes
 
-__all__ = ["ESTIMATORS", "DECISION_NAMES", "thin_fixes", "subset_fixes", "initial_from_fixes",
-           "fix_table", "write_fixes_csv", "FIXES_CSV_COLUMNS"]
+__all__ = ["ESTIMATORS", "DECISION_NAMES", "FixSelection", "check_fix_period", "thin_fixes", "subset_fixes",
+           "initial_from_fixes",
+           "fix_table", "write_fixes_csv", "FIXES_CSV_COLUMNS", "decision_tally",
+           "systematic_rejections"]
 
 #: Estimators that take fixes, in the order of fixes.csv.
 ESTIMATORS = ("grid", "ekf", "fusion")
@@ -40,30 +47,166 @@ FIXES_CSV_COLUMNS = ("t", "arrival", "x", "y", "z", "source", "status",
                      "grid", "grid_mahalanobis", "ekf", "ekf_mahalanobis", "fusion", "fusion_mahalanobis")
 
 
-def check_fix_period(period) -> Optional[float]:
-    """The period (s) as a float, or None; ValueError unless finite and > 0."""
+def _period_value(value, what: str) -> float:
+    try:
+        v = float(value)
+    except (TypeError, ValueError):
+        raise ValueError(f"{what} must be a number of seconds > 0 (or SOURCE=S), got {value!r}") from None
+    if not (math.isfinite(v) and v > 0):
+        raise ValueError(f"{what} must be a finite number of seconds > 0, got {value!r}")
+    return v
+
+
+def check_fix_period(period) -> Union[None, float, Dict[str, float]]:
+    """``--fix-period`` checked: None; a number (s, > 0; every source); or per source, a dict
+    {source: s} or a list of ``"S"`` / ``"SOURCE=S"`` strings (``["/usbl/pose=60", "10"]``: 60 s
+    for the USBL, 10 s for every other source; the dict's key ``"*"`` holds the plain value).
+    ValueError naming --fix-period otherwise."""
     if period is None:
         return None
+    if isinstance(period, str):
+        period = [period]
+    if isinstance(period, dict):
+        out = {str(k): _period_value(v, f"--fix-period {k}=") for k, v in period.items()}
+    elif isinstance(period, (list, tuple)):
+        out = {}
+        for item in period:
+            text = str(item).strip()
+            source, sep, value = text.rpartition("=")
+            if sep and not source.strip():
+                raise ValueError(f"--fix-period SOURCE=S needs a source before '=', got {text!r}")
+            key = source.strip() if sep else "*"
+            if key in out:
+                raise ValueError(f"--fix-period given twice for {'every source' if key == '*' else key}")
+            out[key] = _period_value(value if sep else text, "--fix-period")
+    else:
+        return _period_value(period, "--fix-period")
+    if not out:
+        return None
+    if set(out) == {"*"}:
+        return out["*"]
+    return out
+
+
+def check_holdout_every(n) -> Optional[int]:
+    """``--holdout-every N``: None or an integer >= 2 (N = 1 would withhold every fix)."""
+    if n is None:
+        return None
     try:
-        value = float(period)
+        f = float(n)
     except (TypeError, ValueError):
-        raise ValueError(f"--fix-period must be a number of seconds > 0, got {period!r}") from None
-    if not (math.isfinite(value) and value > 0):
-        raise ValueError(f"--fix-period must be a finite number of seconds > 0, got {period!r}")
-    return value
+        f = float("nan")
+    if isinstance(n, bool) or not (math.isfinite(f) and f.is_integer() and f >= 2):
+        raise ValueError(f"--holdout-every must be an integer >= 2 (every Nth fix of each source is "
+                         f"withheld), got {n!r}")
+    return int(f)
 
 
-def thin_fixes(fixes: Optional[PositionFixes], period: Optional[float]) -> np.ndarray:
-    """(k,) bool: the fixes to feed (True) under ``--fix-period period`` (module docstring); all of
-    them when period is None. Fixes must be sorted by measurement time (readers sort them)."""
-    k = 0 if fixes is None else len(fixes)
-    period = check_fix_period(period)
-    if period is None or k == 0:
-        return np.ones(k, dtype=bool)
+@dataclass(frozen=True)
+class FixSelection:
+    """Which fixes are fed to the estimators and which are withheld (the reference without a truth).
+
+    period: s for every source (each source thinned on its own windows), or None.
+    periods: ((source, s), ...) per source, over ``period``.
+    holdout_topics: sources none of whose fixes is fed (``--holdout-topic``).
+    holdout_every: N: every Nth fix of each source (of those the periods left) is withheld.
+    """
+
+    period: Optional[float] = None
+    periods: Tuple[Tuple[str, float], ...] = ()
+    holdout_topics: Tuple[str, ...] = ()
+    holdout_every: Optional[int] = None
+
+    @classmethod
+    def build(cls, fix_period=None, holdout_topics: Sequence[str] = (), holdout_every=None) -> "FixSelection":
+        """From the option values (checked: :func:`check_fix_period`, :func:`check_holdout_every`)."""
+        checked = check_fix_period(fix_period)
+        if isinstance(checked, dict):
+            period, periods = checked.get("*"), tuple((k, v) for k, v in checked.items() if k != "*")
+        else:
+            period, periods = checked, ()
+        topics = []
+        if isinstance(holdout_topics, str):
+            holdout_topics = [holdout_topics]
+        for topic in holdout_topics or ():
+            if not str(topic).strip():
+                raise ValueError("--holdout-topic must name a fix source (got an empty string)")
+            topics.append(str(topic).strip())
+        held = set(topics) & {k for k, _ in periods}
+        if held:
+            raise ValueError(f"--holdout-topic {sorted(held)[0]} withholds every fix of that source: "
+                             "a --fix-period for it has no effect; give one of the two")
+        return cls(period, periods, tuple(topics), check_holdout_every(holdout_every))
+
+    @property
+    def is_all(self) -> bool:
+        """True when every fix is fed."""
+        return self.period is None and not self.periods and not self.holdout_topics and self.holdout_every is None
+
+    def period_of(self, source: str) -> Optional[float]:
+        return dict(self.periods).get(source, self.period)
+
+    def check_sources(self, sources: Sequence[str]) -> None:
+        """ValueError when a named source (--holdout-topic, --fix-period SOURCE=S) is not a fix source
+        of the log."""
+        known = list(dict.fromkeys(sources))
+        for name, option in [(t, "--holdout-topic") for t in self.holdout_topics] + \
+                            [(k, "--fix-period") for k, _ in self.periods]:
+            if name not in known:
+                raise ValueError(f"{option} {name}: no fix of the log comes from {name!r}; its fix sources: "
+                                 f"{', '.join(known) or 'none'}")
+
+    def describe(self) -> str:
+        """For the notes: e.g. ``--fix-period 60 (each source), /usbl/pose=10; --holdout-topic /gps/fix``."""
+        parts = []
+        if self.period is not None or self.periods:
+            items = ([f"{self.period:g} s (each source)"] if self.period is not None else []) + \
+                    [f"{k}={v:g} s" for k, v in self.periods]
+            parts.append("--fix-period " + ", ".join(items))
+        if self.holdout_topics:
+            parts.append("--holdout-topic " + ", ".join(self.holdout_topics))
+        if self.holdout_every is not None:
+            parts.append(f"--holdout-every {self.holdout_every}")
+        return "; ".join(parts) or "every fix fed"
+
+
+def as_selection(selection) -> FixSelection:
+    """A FixSelection of a FixSelection, None (every fix), a number or a per-source period."""
+    if isinstance(selection, FixSelection):
+        return selection
+    return FixSelection.build(selection)
+
+
+def _windows(t: np.ndarray, period: float) -> np.ndarray:
+    """(k,) bool: the first fix of each window of ``period`` s, the first window at t[0]."""
     # 1e-9 of a window: a fix on a window's edge opens it, whatever the division rounds to.
-    window = np.floor((fixes.t - fixes.t[0]) / period + 1e-9).astype(np.int64)
-    used = np.ones(k, dtype=bool)
+    window = np.floor((t - t[0]) / period + 1e-9).astype(np.int64)
+    used = np.ones(t.size, dtype=bool)
     used[1:] = window[1:] != window[:-1]
+    return used
+
+
+def thin_fixes(fixes: Optional[PositionFixes], period) -> np.ndarray:
+    """(k,) bool: the fixes to feed (True) under a :class:`FixSelection` (or a ``--fix-period``
+    value: a number, per source, or None: every fix); see the module docstring. Fixes must be
+    sorted by measurement time (readers sort them)."""
+    k = 0 if fixes is None else len(fixes)
+    selection = as_selection(period)
+    used = np.ones(k, dtype=bool)
+    if selection.is_all or k == 0:
+        return used
+    src = np.array(fixes.source, dtype=object)
+    for source in dict.fromkeys(fixes.source):
+        rows = np.flatnonzero(src == source)
+        if source in selection.holdout_topics:
+            used[rows] = False
+            continue
+        p = selection.period_of(source)
+        if p is not None:
+            used[rows] = _windows(np.asarray(fixes.t, float)[rows], p)
+        if selection.holdout_every is not None:
+            fed = rows[used[rows]]
+            used[fed[selection.holdout_every - 1::selection.holdout_every]] = False
     return used
 
 
@@ -175,4 +318,55 @@ def counts_by_source(table: dict) -> List[str]:
             parts.append(f"{name}: {int(np.isin(d, ['accepted', 'recovered']).sum())} accepted, "
                          f"{int((d == 'rejected').sum())} rejected")
         out.append(f"fixes from {s}: " + ", ".join(parts))
+    return out
+
+
+#: A source's fixes are "rejected systematically" when at least this share of the fixes an
+#: estimator decided on was rejected, by every estimator that decided on at least
+#: SYSTEMATIC_MIN_FIXES of them.
+SYSTEMATIC_SHARE = 0.5
+SYSTEMATIC_MIN_FIXES = 5
+#: The likely causes named by the warning.
+SYSTEMATIC_CAUSE = ("likely cause: the frames (--world/--imu-frames of the source or the IMU, --dvl-frames), "
+                    "the datum (--datum: NavSatFix fixes and poses about different origins) or a heading "
+                    "offset (--heading-offset)")
+
+
+def decision_tally(table: dict) -> Dict[str, Dict[str, Tuple[int, int]]]:
+    """{source: {estimator: (accepted, rejected)}} over the fed fixes of a :func:`fix_table`
+    (recovered counts as accepted; not_seen and invalid are left out)."""
+    out: Dict[str, Dict[str, Tuple[int, int]]] = {}
+    status = np.array(table["status"], dtype=object)
+    src = np.array(table["source"], dtype=object)
+    for s in dict.fromkeys(table["source"]):
+        used = (src == s) & (status == "used")
+        out[s] = {}
+        for name in ESTIMATORS:
+            d = np.array(table[name], dtype=object)[used]
+            out[s][name] = (int(np.isin(d, ["accepted", "recovered"]).sum()), int((d == "rejected").sum()))
+    return out
+
+
+def systematic_rejections(tally: Dict[str, Dict[str, Tuple[int, int]]],
+                          share: float = SYSTEMATIC_SHARE,
+                          min_fixes: int = SYSTEMATIC_MIN_FIXES) -> List[str]:
+    """One warning per source whose fixes every estimator (that decided on at least min_fixes of
+    them) rejected at least ``share`` of, with the counts and the likely cause; [] otherwise.
+
+    tally: {source: {estimator: (accepted, rejected)}} (:func:`decision_tally`, or the ROS
+    node's running counts). Used by ``gridnav replay`` (a warning: ``--strict`` exits 3) and by
+    the node's "fix input" diagnostics.
+    """
+    if not (0.0 < share <= 1.0):
+        raise ValueError(f"share must be in (0, 1], got {share!r}")
+    if int(min_fixes) < 1:
+        raise ValueError(f"min_fixes must be >= 1, got {min_fixes!r}")
+    out = []
+    for source, per in tally.items():
+        decided = {e: (a, r) for e, (a, r) in per.items() if a + r >= min_fixes}
+        if not decided or not all(r >= share * (a + r) for a, r in decided.values()):
+            continue
+        counts = ", ".join(f"{e} {r} of {a + r}" for e, (a, r) in decided.items())
+        out.append(f"fixes from {source} rejected systematically ({counts} rejected by the gate); "
+                   f"{SYSTEMATIC_CAUSE}")
     return out

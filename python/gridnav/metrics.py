@@ -15,8 +15,13 @@ Document shape built by :func:`metrics_document` (and written by :func:`write_me
     {"<scenario>": {"grid": M, "ekf": M, "dead_reckoning": M, ["fusion": M,]
                     "grid_vs_dead_reckoning_pct": x}}
 
-with ``M = {"rmse_m", "max_error_m", "final_error_m", "drift_pct", "distance_m"}`` when the
-scenario has a reference, and ``M = {"distance_m"}`` when it has none. ``"fusion"`` (the
+with ``M = {"rmse_m", "max_error_m", "final_error_m", "drift_pct", "distance_m",
+"median_error_m", "p95_error_m", "within_1m_pct", "within_2m_pct", "within_5m_pct"}`` when the
+scenario has a reference (the median and 95th percentile of the errors, and the percentage of
+them within 1, 2 and 5 m), and ``M = {"distance_m"}`` when it has none. With reference points
+(withheld fixes) the entry also holds ``"reference_outliers"``: how many points were flagged as
+outliers of the reference (:func:`flag_reference_outliers`); they are left out of
+``max_error_m`` (and only of it). ``"fusion"`` (the
 grid-Kalman fusion) is there when the run fed it fixes (without any it equals the grid estimate).
 
 References: a trajectory (the simulator's truth, a reference topic or file) is interpolated to
@@ -36,8 +41,17 @@ from typing import Iterable, Mapping, Optional, Union
 
 import numpy as np
 
+#: The error-distribution keys of one estimator's metrics (:func:`error_distribution`).
+DISTRIBUTION_KEYS = ("median_error_m", "p95_error_m", "within_1m_pct", "within_2m_pct", "within_5m_pct")
+#: The thresholds (m) of the within_*_pct keys.
+WITHIN_M = (1.0, 2.0, 5.0)
 #: Keys of one estimator's metrics when a reference exists, in report order.
-METRIC_KEYS = ("rmse_m", "max_error_m", "final_error_m", "drift_pct", "distance_m")
+METRIC_KEYS = ("rmse_m", "max_error_m", "final_error_m", "drift_pct", "distance_m") + DISTRIBUTION_KEYS
+#: Scenario-level key (reference points only): the number of flagged reference outliers.
+OUTLIERS_KEY = "reference_outliers"
+#: A reference point is an outlier when it lies more than this many of its own standard
+#: deviations from every estimate and from where its neighbours put it (flag_reference_outliers).
+OUTLIER_SIGMA = 5.0
 #: Estimator keys of a scenario entry, in report order ("fusion" only where the run fed it fixes).
 ESTIMATOR_KEYS = ("grid", "ekf", "fusion", "dead_reckoning")
 #: Scenario-level key: max grid-vs-dead-reckoning difference as % of distance travelled.
@@ -231,7 +245,61 @@ def position_metrics(t_est, xy_est, t_ref, xy_ref, distance_m: Optional[float] =
         "final_error_m": final,
         "drift_pct": _percent_of(final, distance),
         "distance_m": float(distance),
+        **error_distribution(err),
     }
+
+
+def error_distribution(err) -> dict:
+    """{"median_error_m", "p95_error_m", "within_1m_pct", "within_2m_pct", "within_5m_pct"} of
+    errors (k,) m, k >= 1, finite: the median and 95th percentile (linear interpolation between
+    order statistics, NumPy's default) and the percentage of errors <= 1, 2 and 5 m."""
+    err = np.asarray(err, dtype=float)
+    if err.ndim != 1 or err.size == 0 or not np.all(np.isfinite(err)):
+        raise ValueError(f"err must be a non-empty (k,) array of finite errors [m], got shape {err.shape}")
+    out = {"median_error_m": float(np.median(err)), "p95_error_m": float(np.percentile(err, 95.0))}
+    for limit in WITHIN_M:
+        out[f"within_{limit:g}m_pct"] = 100.0 * float(np.count_nonzero(err <= limit)) / err.size
+    return out
+
+
+def flag_reference_outliers(t_ref, xy_ref, std_ref, estimates: Mapping, t_est, dr_xy,
+                            sigma: float = OUTLIER_SIGMA) -> np.ndarray:
+    """(k,) bool: reference points (withheld fixes) that are outliers of the reference.
+
+    A point i is flagged when it lies more than ``sigma * std_i`` from every estimate
+    (interpolated to its time) and its step from each neighbouring point (the previous and the
+    next, where they exist) disagrees with the dead-reckoned step over the same interval by
+    more than ``sigma * sqrt(std_i^2 + std_j^2)``: a jump no estimator follows and the vehicle
+    did not make (a USBL multipath return, a GPS fix under a bridge). A lone point (no
+    neighbour) is never flagged. Points outside the estimate span are not flagged.
+
+    t_ref (k,) s non-decreasing, xy_ref (k, 2) m, std_ref (k,) m > 0 (the points' horizontal
+    std), estimates {name: (n, 2) m} on t_est (n,) s, dr_xy (n, 2) m.
+    """
+    t_ref = np.asarray(t_ref, dtype=float)
+    xy_ref = np.asarray(xy_ref, dtype=float)
+    std = np.asarray(std_ref, dtype=float)
+    t_est = np.asarray(t_est, dtype=float)
+    k = t_ref.size
+    if std.shape != (k,) or not np.all(np.isfinite(std) & (std > 0)):
+        raise ValueError(f"std_ref must be (k,) finite values > 0 m, k = {k}")
+    if not (math.isfinite(sigma) and sigma > 0):
+        raise ValueError(f"sigma must be a finite number > 0, got {sigma!r}")
+    flagged = np.zeros(k, dtype=bool)
+    inside = (t_ref >= t_est[0]) & (t_ref <= t_est[-1])
+    if k < 2 or not np.any(inside):
+        return flagged
+    far = inside.copy()
+    for xy in estimates.values():
+        at = interpolate_xy(t_ref, t_est, np.asarray(xy, dtype=float))
+        far &= np.hypot(*(at - xy_ref).T) > sigma * std
+    dr = interpolate_xy(t_ref, t_est, np.asarray(dr_xy, dtype=float))
+    step = np.diff(xy_ref, axis=0) - np.diff(dr, axis=0)  # (k-1, 2): fix step minus DR step
+    jump = np.hypot(*step.T) > sigma * np.hypot(std[:-1], std[1:])
+    before = np.r_[True, jump]   # disagrees with the previous point (none: True)
+    after = np.r_[jump, True]    # ... with the next point
+    flagged = far & before & after
+    return flagged
 
 
 def point_errors(t_est, xy_est, t_ref, xy_ref, *, label: str = "xy_est"):
@@ -258,14 +326,24 @@ def point_errors(t_est, xy_est, t_ref, xy_ref, *, label: str = "xy_est"):
     return t_kept, err
 
 
-def point_metrics(t_est, xy_est, t_ref, xy_ref, distance_m: float, *, label: str = "xy_est") -> dict:
+def point_metrics(t_est, xy_est, t_ref, xy_ref, distance_m: float, *, label: str = "xy_est",
+                  outliers=None) -> dict:
     """:func:`position_metrics` at reference points (:func:`point_errors`): the same keys, "final"
-    being the error at the last point inside the estimate's span; distance_m (m) is required."""
+    being the error at the last point inside the estimate's span; distance_m (m) is required.
+    outliers: (k,) bool over the points (:func:`flag_reference_outliers`), left out of
+    max_error_m (every point is kept in the other figures)."""
     _, err = point_errors(t_est, xy_est, t_ref, xy_ref, label=label)
     distance = _check_distance(distance_m)
     final = float(err[-1])
-    return {"rmse_m": float(np.sqrt(np.mean(err ** 2))), "max_error_m": float(np.max(err)),
-            "final_error_m": final, "drift_pct": _percent_of(final, distance), "distance_m": float(distance)}
+    kept = err
+    if outliers is not None:
+        t_ref = np.asarray(t_ref, dtype=float)
+        t_est = np.asarray(t_est, dtype=float)
+        mask = np.asarray(outliers, dtype=bool)[(t_ref >= t_est[0]) & (t_ref <= t_est[-1])]
+        kept = err[~mask] if np.any(~mask) else err
+    return {"rmse_m": float(np.sqrt(np.mean(err ** 2))), "max_error_m": float(np.max(kept)),
+            "final_error_m": final, "drift_pct": _percent_of(final, distance), "distance_m": float(distance),
+            **error_distribution(err)}
 
 
 # --------------------------------------------------------------------------- document
@@ -283,6 +361,8 @@ class RunSummary:
     fusion_xy: (n, 2) m, the grid-Kalman fusion, or None (not part of the entry).
     ref_points: the reference is points (withheld fixes; times non-decreasing), not a
     trajectory: see the module docstring.
+    ref_outliers: (k,) bool, reference points flagged as outliers (left out of max_error_m and
+    counted in the entry's "reference_outliers"), or None.
     """
 
     name: str
@@ -295,6 +375,7 @@ class RunSummary:
     distance_m: Optional[float] = None
     fusion_xy: Optional[np.ndarray] = None
     ref_points: bool = False
+    ref_outliers: Optional[np.ndarray] = None
 
     def __post_init__(self) -> None:
         where = f" of scenario {self.name!r}"
@@ -315,6 +396,10 @@ class RunSummary:
             self.ref_xy = _as_xy("ref_xy" + where, self.ref_xy, len(self.ref_t))
         if self.distance_m is not None:
             self.distance_m = _check_distance(self.distance_m)
+        if self.ref_outliers is not None:
+            self.ref_outliers = np.asarray(self.ref_outliers, dtype=bool)
+            if self.ref_t is None or self.ref_outliers.shape != self.ref_t.shape:
+                raise ValueError(f"ref_outliers{where} must be (k,) bool over the reference points")
 
     @property
     def has_reference(self) -> bool:
@@ -379,13 +464,16 @@ def summarize_run(run: RunSummary) -> dict:
     for key, xy in run.estimates().items():
         if run.has_reference and run.ref_points:
             entry[key] = point_metrics(run.t, xy, run.ref_t, run.ref_xy, distance,
-                                       label=f"{key} estimate of {run.name!r}")
+                                       label=f"{key} estimate of {run.name!r}", outliers=run.ref_outliers)
         elif run.has_reference:
             entry[key] = position_metrics(run.t, xy, run.ref_t, run.ref_xy, distance,
                                           label=f"{key} estimate of {run.name!r}")
         else:
             entry[key] = {"distance_m": float(distance)}
     entry[DIVERGENCE_KEY] = divergence_pct(run.grid_xy, run.dr_xy, distance)
+    if run.has_reference and run.ref_points:
+        entry[OUTLIERS_KEY] = 0 if run.ref_outliers is None else int(np.count_nonzero(
+            run.ref_outliers & (run.ref_t >= run.t[0]) & (run.ref_t <= run.t[-1])))
     return entry
 
 

@@ -182,10 +182,11 @@ def _load_task_log(spec: LogSpec, config, cache_dir: Optional[str]):
         log, outcome = read_log(args, Path(spec.path), config, _frames(args), _csv_mapping(args), fix_options,
                                 cache)
         return log, outcome, fix_options["fix_period"]
-    from .fixes import check_fix_period
+    from .fixes import FixSelection
     from .sim import load_scenario, simulate
     scenario = load_scenario(spec.scenario, spec.overrides or None)
-    fix_period = check_fix_period(spec.reader.get("fix_period"))
+    fix_period = FixSelection.build(spec.reader.get("fix_period"), spec.reader.get("holdout_topic") or (),
+                                    spec.reader.get("holdout_every"))
     if cache is None:
         return simulate(scenario, seed=spec.seed), "", fix_period
     log, outcome = cache.simulated(scenario, spec.seed, lambda: simulate(scenario, seed=spec.seed))

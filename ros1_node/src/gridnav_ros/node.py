@@ -60,6 +60,7 @@ from nav_msgs.msg import Odometry
 from sensor_msgs.msg import Image, Imu
 
 from gridnav import FixDecision
+from gridnav.fixes import systematic_rejections
 from gridnav.io import rosmsg
 from gridnav.pipeline import EstimateOutput, EstimatorConfig, StreamingEstimator
 
@@ -143,6 +144,8 @@ class GridnavNode:
                               if settings.depth_topic else None)
         self._datum = settings.datum or None
         self._last_fix: Dict[str, tuple] = {}  # topic -> (stamp, grid, ekf, fusion decisions)
+        # topic -> {estimator: [accepted, rejected]} since the start (systematic rejection)
+        self._fix_tally: Dict[str, Dict[str, list]] = {}
         self._last_published_t: Optional[float] = None
         self._started: Optional[float] = None
         # ROS time since which DVL samples have waited for heading with no output (None: none
@@ -405,6 +408,12 @@ class GridnavNode:
         for i, topic in enumerate(records["source"]):
             decisions = {key: FixDecision(int(records[key][i])) for key, _ in names}
             self._last_fix[topic] = (float(records["t"][i]), decisions)
+            tally = self._fix_tally.setdefault(topic, {key: [0, 0] for key, _ in names})
+            for key, _ in names:
+                if decisions[key] in (FixDecision.ACCEPTED, FixDecision.RECOVERED):
+                    tally[key][0] += 1
+                elif decisions[key] == FixDecision.REJECTED:
+                    tally[key][1] += 1
             for key, label in names:
                 if decisions[key] == FixDecision.RECOVERED:
                     rospy.logwarn("%s: %s re-localized to the fix at %.3f s on %s after a run of rejected fixes",
@@ -499,6 +508,8 @@ class GridnavNode:
                     snap["sensors"][monitor.role] = (monitor, level, text, monitor.count, monitor.last_stamp)
             snap["fixes"] = {topic: (m.count, m.last_stamp, self._last_fix.get(topic))
                              for topic, m in self.fix_monitors.items()}
+            snap["fix_tally"] = {topic: {k: tuple(v) for k, v in per.items()}
+                                 for topic, per in self._fix_tally.items()}
             snap["estimator"] = self._estimator_status(snap)
         return snap
 
@@ -532,7 +543,9 @@ class GridnavNode:
         """diagnostic_updater task "fix input": every fix topic's count and latest decisions.
 
         OK while fixes come or are awaited (fixes are sporadic: nothing is reported stalled);
-        WARN when an estimator rejected fixes since the last report."""
+        WARN when an estimator rejected fixes since the last report, and as long as one topic's
+        fixes are rejected systematically (gridnav.fixes.systematic_rejections: the message
+        names the topic, the counts and the likely cause)."""
         snap = self._diag_snapshot
         if snap is None:
             snap = self._diag_snapshot = self._diagnostic_snapshot()
@@ -547,6 +560,11 @@ class GridnavNode:
         else:
             level = OK
             text = f"{stats['fixes_received']} fixes received" if stats["fixes_received"] else "waiting for fixes"
+        systematic = systematic_rejections(snap.get("fix_tally", {}))
+        if systematic:
+            level = WARN
+            text = "; ".join(systematic) + "; " + text
+            self._log_throttled("fix_systematic", rospy.logwarn, f"{self.name}: " + "; ".join(systematic))
         stat.hardware_id = ", ".join(self.settings.fix_topics)
         stat.summary(level, text)
         for topic, (count, last_stamp, last) in snap["fixes"].items():
