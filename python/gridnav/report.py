@@ -10,7 +10,7 @@ import math
 import os
 from typing import Mapping, Optional, Sequence
 
-from .metrics import DIVERGENCE_KEY, ESTIMATOR_KEYS
+from .metrics import DIVERGENCE_KEY, ESTIMATOR_KEYS, OUTLIERS_KEY
 from .outputs import display_path, write_text
 
 #: Display names of the estimator keys.
@@ -108,6 +108,36 @@ def metrics_markdown_table(doc: Mapping) -> str:
     return "\n".join(lines) + "\n"
 
 
+_DIST_COLUMNS = ("scenario", "estimator", "median [m]", "p95 [m]", "within 1 m [%]", "within 2 m [%]",
+                 "within 5 m [%]", "reference outliers")
+
+
+def distribution_markdown_table(doc: Mapping) -> str:
+    """Markdown table of the error distribution (median, 95th percentile, share of errors within 1,
+    2 and 5 m) per scenario x estimator, and the number of flagged reference outliers (on the
+    grid-cell row; reference points only); "" when no entry has these figures."""
+    lines = []
+    for scenario in sorted(doc):
+        entry = doc[scenario]
+        if not isinstance(entry, Mapping):
+            continue
+        for key in _estimator_keys(entry):
+            m = entry[key]
+            if not isinstance(m, Mapping) or "median_error_m" not in m:
+                continue
+            outliers = entry.get(OUTLIERS_KEY)
+            row = (_cell(scenario), _cell(ESTIMATOR_LABELS.get(key, key)),
+                   format_metres(m.get("median_error_m")), format_metres(m.get("p95_error_m")),
+                   format_percent(m.get("within_1m_pct")), format_percent(m.get("within_2m_pct")),
+                   format_percent(m.get("within_5m_pct")),
+                   str(int(outliers)) if key == "grid" and outliers is not None else MISSING)
+            lines.append("| " + " | ".join(row) + " |")
+    if not lines:
+        return ""
+    head = ["| " + " | ".join(_DIST_COLUMNS) + " |", "|" + "|".join((":---", ":---") + ("---:",) * 6) + "|"]
+    return "\n".join(head + lines) + "\n"
+
+
 def _relative(artefact, out_dir: str) -> str:
     path = os.fspath(artefact)
     if os.path.isabs(path):
@@ -157,6 +187,13 @@ def write_report(out_dir, doc: Mapping, artefacts: Sequence = (), notes: Sequenc
              "dead-reckoning estimates over the run, as a percentage of the distance travelled: "
              f"what the network itself adds to the integrated velocity. \"{MISSING}\" marks a "
              "value that is not defined for that row.", ""]
+    distribution = distribution_markdown_table(doc)
+    if distribution:
+        parts += ["### Error distribution", "", distribution.rstrip("\n"), "",
+                  "The median and 95th percentile of the same errors and the share of them within 1, 2 and 5 m. "
+                  "With withheld fixes as the reference, fixes far from every estimate and from where their "
+                  "neighbours put them are flagged as outliers of the reference: counted here and left out of "
+                  "max (only of max).", ""]
     artefacts = list(artefacts)
     if artefacts:
         parts += ["## Figures", ""]
