@@ -121,3 +121,12 @@ def test_csv_mapping_per_sensor_frames(tmp_path):
     assert cli._csv_mapping(args).frames().imu_frames == ("enu", "flu")
     args = cli.build_parser().parse_args(["replay", "x", "-o", "y", "--csv-mapping", str(path), "--body", "flu"])
     assert cli._csv_mapping(args).frames().dvl_frames == "flu"
+
+
+def test_a_folder_named_like_a_preset_does_not_hide_the_preset(tmp_path, monkeypatch):
+    # replay loads the "default" mapping for every log; a run folder called "default" in the
+    # working directory made every replay there fail ("Is a directory: 'default'").
+    from gridnav.io import load_mapping
+    (tmp_path / "default").mkdir()
+    monkeypatch.chdir(tmp_path)
+    assert load_mapping("default").name == "default"

@@ -350,7 +350,8 @@ def load_mapping(name_or_path: Union[str, Path, CsvMapping, None] = "default") -
         name_or_path = "default"
     text = str(name_or_path)
     path = Path(text)
-    if not (path.suffix == ".toml" or path.exists()):
+    # A folder of the same name as a preset (a run folder called "default") is not a mapping.
+    if not (path.suffix == ".toml" or path.is_file()):
         path = PRESET_DIR / f"{text}.toml"
         if not path.exists():
             raise ValueError(f"mapping {text!r} is neither a TOML file nor a preset; presets: "
