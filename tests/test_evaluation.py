@@ -163,3 +163,13 @@ def test_replay_holdout_topic_evaluates_against_that_source(survey, tmp_path):
     assert "innovations of the fixes from /gps/fix" in report
     summary = json.loads((out / "summary.json").read_text())
     assert set(summary["innovation"]) == {"/gps/fix"}
+
+
+def test_sweep_reader_options_carry_the_selection():
+    # a sweep file's reader table ({fix_period = "/usbl/pose=30", holdout_topic = "/gps/fix"}) is read
+    # as replay's command line would be
+    args = cli.reader_namespace({"fix_period": "/usbl/pose=30", "holdout_topic": "/gps/fix", "holdout_every": 3})
+    selection = cli._fix_options(args)["fix_period"]
+    assert selection == gf.FixSelection(None, (("/usbl/pose", 30.0),), ("/gps/fix",), 3)
+    assert cli.reader_namespace({"fix_period": 10}).fix_period == [10]
+    assert cli._fix_options(cli.reader_namespace({"fix_period": 10}))["fix_period"].period == 10.0

@@ -111,7 +111,9 @@ def test_demo_writes_every_artefact(tmp_path, capsys):
     for name, entry in doc.items():
         assert set(entry) == {"grid", "ekf", "dead_reckoning", "grid_vs_dead_reckoning_pct"}
         for est in ("grid", "ekf", "dead_reckoning"):
-            assert set(entry[est]) == {"rmse_m", "max_error_m", "final_error_m", "drift_pct", "distance_m"}
+            assert set(entry[est]) == {"rmse_m", "max_error_m", "final_error_m", "drift_pct", "distance_m",
+                                       "median_error_m", "p95_error_m", "within_1m_pct", "within_2m_pct",
+                                       "within_5m_pct"}
         assert entry["grid_vs_dead_reckoning_pct"] < 1.0
         for kind in ("trajectories", "errors", "activity"):
             png = out / name / f"{name}_{kind}.png"

@@ -152,6 +152,8 @@ def cmd_simulate(args) -> int:
     _print_table({run.name: run.entry})
     for note in run.notes:
         print(note)
+    for warning in systematic_rejection_warnings(run):
+        _warn("simulate", warning)
     print(f"\nwrote {len(run.artefacts)} files under {args.output}")
     return 0
 
