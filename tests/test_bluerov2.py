@@ -130,3 +130,17 @@ def test_a_folder_named_like_a_preset_does_not_hide_the_preset(tmp_path, monkeyp
     (tmp_path / "default").mkdir()
     monkeypatch.chdir(tmp_path)
     assert load_mapping("default").name == "default"
+
+
+def test_simulate_writes_the_bag_in_the_given_frames(tmp_path, capsys):
+    bag = tmp_path / "c.bag"
+    assert cli.main(["simulate", "circle", "-o", str(tmp_path / "sim"), "--duration", "5", "--bag", str(bag),
+                     "--bag-dvl-frames", "frd", "--bag-imu-frames", "ned/frd", "-q"]) == 0
+    matched = read_bag(bag, dvl_topic="/dvl/data", frames=FrameConfig(dvl_body="frd", imu_world="ned", imu_body="frd"))
+    raw = read_bag(bag, dvl_topic="/dvl/data")  # read as ENU/FLU: the messages as written
+    v, v_raw = matched.dvl.v_body, raw.dvl.v_body
+    assert np.abs(v[:, 1]).max() > 1e-3
+    np.testing.assert_allclose(v_raw[:, :2], v[:, :2] * [1.0, -1.0], atol=1e-12)  # FRD on the wire
+    np.testing.assert_allclose(np.cos(raw.imu.yaw), np.cos(np.pi / 2 - matched.imu.yaw), atol=1e-9)  # NED yaw
+    assert cli.main(["simulate", "circle", "-o", str(tmp_path / "s2"), "--bag-dvl-frames", "frd", "-q"]) == 2
+    assert "--bag-dvl-frames and --bag-imu-frames apply with --bag" in capsys.readouterr().err
