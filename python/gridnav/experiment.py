@@ -369,10 +369,10 @@ def _stats_notes(run: RunOutput) -> List[str]:
 
 def run_scenario(name_or_path: str, out_dir, seed: Optional[int] = None, overrides: Optional[dict] = None,
                  config: Optional[EstimatorConfig] = None, bag: Optional[str] = None, show_progress: bool = True,
-                 write_metrics: bool = True, animate: bool = False, fix_period: Optional[float] = None,
+                 write_metrics: bool = True, animate: bool = False, fix_period=None,
                  tum: bool = False, bag_frames=None) -> RunOutput:
-    """Simulate one scenario, run the estimators (with the scenario's fixes and depth, at most one
-    fix per fix_period s where given), write its artefacts into out_dir (with tum, also each
+    """Simulate one scenario, run the estimators (with the scenario's fixes and depth; fix_period:
+    which are fed, as for :func:`evaluate`), write its artefacts into out_dir (with tum, also each
     estimator's trajectory and the reference in TUM format, gridnav.io.tum).
 
     out_dir is built as a whole and swapped in at the end (:func:`gridnav.outputs.staged_folder`):
