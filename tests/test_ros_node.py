@@ -182,12 +182,8 @@ class _Stat:
 def test_fix_diagnostics_warn_on_systematic_rejection(monkeypatch):
     from types import SimpleNamespace
     from gridnav_ros import node as node_module
-    keys = [f"{e}_fixes_{d}" for e in ("grid", "ekf", "fusion") for d in ("accepted", "rejected")]
-    stats = {k: 0 for k in keys} | {k: 0 for k in ("fixes_received", "fixes_invalid", "fixes_late",
-                                                    "fixes_too_old", "reruns", "grid_recoveries",
-                                                    "ekf_recoveries", "fusion_recoveries")}
-    counters = {k: 0 for k in ("fixes_no_fix_skipped", "fixes_nonfinite_skipped", "fixes_default_cov",
-                               "fixes_invalid_skipped", "fixes_convert_failed")}
+    from collections import defaultdict
+    stats, counters = defaultdict(int), defaultdict(int)  # every counter the task reads, at 0
     logged = []
     fake = SimpleNamespace(name="gridnav", _reported={}, settings=NodeSettings(fix_topics=("/gps/fix",)), _datum=None,
                            _log_throttled=lambda key, log, text: logged.append(text))

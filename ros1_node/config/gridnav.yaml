@@ -195,7 +195,7 @@ estimator:
   fusion: true
   heading_offset_std: 0.5235987755982988  # rad (30 deg), prior std of the heading offset (align: false)
   heading_offset_random_walk: 0.0017453292519943296  # rad/sqrt(s) (0.1 deg), AHRS bias drift: the floor
-  heading_offset_random_walk_max: 0.05235987755982988  # rad/sqrt(s) (3 deg): the most the random walk is
+  heading_offset_random_walk_max: 0.05235987755982989  # rad/sqrt(s) (3 deg): the most the random walk is
                          # raised to by covariance matching on the innovations (a wandering compass);
                          # equal to heading_offset_random_walk: not adapted
   align: true            # start without a heading prior: fixes correct the position only until the
