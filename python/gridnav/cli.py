@@ -143,22 +143,52 @@ def cmd_simulate(args) -> int:
         overrides["duration_s"] = args.duration
     if args.dvl_noise is not None:
         overrides["dvl.noise_std"] = args.dvl_noise
-    from .fixes import check_fix_period
+    from .fixes import FixSelection
+    selection = FixSelection.build(args.fix_period, args.holdout_topic or (), args.holdout_every)
     run = run_scenario(args.scenario, args.output, seed=args.seed, overrides=overrides or None,
                        config=_estimator_config(args), bag=args.bag, show_progress=not args.quiet,
-                       animate=args.animate, fix_period=check_fix_period(args.fix_period), tum=args.tum)
+                       animate=args.animate, fix_period=selection, tum=args.tum,
+                       bag_frames=_bag_frames(args))
     _print_table({run.name: run.entry})
     for note in run.notes:
         print(note)
+    for warning in systematic_rejection_warnings(run):
+        _warn("simulate", warning)
     print(f"\nwrote {len(run.artefacts)} files under {args.output}")
     return 0
+
+
+def _sensor_frames(args) -> dict:
+    """FrameConfig keywords of --dvl-frames / --imu-frames (those given), checked."""
+    from .io import frames as fr
+    out = {}
+    if getattr(args, "dvl_frames", None):
+        out["dvl_body"] = fr.parse_dvl_frames(args.dvl_frames)
+    if getattr(args, "imu_frames", None):
+        out["imu_world"], out["imu_body"] = fr.parse_imu_frames(args.imu_frames)
+    return out
+
+
+def _bag_frames(args):
+    """simulate's --bag-dvl-frames / --bag-imu-frames as a FrameConfig (None: neither given)."""
+    from .io import FrameConfig
+    from .io import frames as fr
+    kw = {}
+    if args.bag_dvl_frames:
+        kw["dvl_body"] = fr.parse_dvl_frames(args.bag_dvl_frames, "--bag-dvl-frames")
+    if args.bag_imu_frames:
+        kw["imu_world"], kw["imu_body"] = fr.parse_imu_frames(args.bag_imu_frames, "--bag-imu-frames")
+    if (kw or args.bag_imu_frames) and args.bag is None:
+        raise ValueError("--bag-dvl-frames and --bag-imu-frames apply with --bag")
+    return FrameConfig(**kw) if kw else None
 
 
 def _frames(args):
     from .io import FrameConfig, Mounting
     return FrameConfig(world=args.world or "enu", body=args.body or "flu",
                        dvl_mounting=Mounting.parse(args.dvl_mounting) if args.dvl_mounting else Mounting(),
-                       imu_mounting=Mounting.parse(args.imu_mounting) if args.imu_mounting else Mounting())
+                       imu_mounting=Mounting.parse(args.imu_mounting) if args.imu_mounting else Mounting(),
+                       **_sensor_frames(args))
 
 
 def _csv_mapping(args):
@@ -169,6 +199,13 @@ def _csv_mapping(args):
     mapping = load_mapping(args.csv_mapping or "default")
     overrides = {k: getattr(args, k) for k in ("world", "body", "dvl_mounting", "imu_mounting")
                  if getattr(args, k, None)}
+    if getattr(args, "world", None) or getattr(args, "body", None):
+        # --world/--body set both sensors: the mapping's per-sensor conventions give way to them
+        overrides.update(dvl_frames="", imu_frames="")
+    _sensor_frames(args)  # checked, naming the option
+    for key in ("dvl_frames", "imu_frames"):
+        if getattr(args, key, None):
+            overrides[key] = getattr(args, key)
     if getattr(args, "fix_std", None) is not None:
         overrides["fixes_std"] = float(args.fix_std)
     return dataclasses.replace(mapping, **overrides) if overrides else mapping
@@ -194,8 +231,9 @@ def _parse_datum(text):
 def _fix_options(args) -> dict:
     """The fix and depth options of replay, checked before any log is read: read_bag keywords
     (fix_topics, depth_topic, fix_std, datum, water_density, atmospheric_pressure; only those
-    given) and fix_period."""
-    from .fixes import check_fix_period
+    given) and fix_period (a gridnav.fixes.FixSelection of --fix-period, --holdout-topic and
+    --holdout-every)."""
+    from .fixes import FixSelection
     from .io.bag import check_depth_parameters, check_fix_std
     out = {}
     topics = getattr(args, "fix_topic", None) or []
@@ -227,7 +265,9 @@ def _fix_options(args) -> dict:
             out["water_density"] = rho
         if pressure is not None:
             out["atmospheric_pressure"] = p_atm
-    out["fix_period"] = check_fix_period(getattr(args, "fix_period", None))  # names --fix-period
+    out["fix_period"] = FixSelection.build(getattr(args, "fix_period", None),  # names the options
+                                           getattr(args, "holdout_topic", None) or (),
+                                           getattr(args, "holdout_every", None))
     return out
 
 
@@ -278,9 +318,11 @@ def _check_dvl_speeds(log, config) -> None:
 #: replay's reader options (argparse destinations): how a log is read.  fix_period is applied when
 #: the estimators run (gridnav.experiment.evaluate), not by the reader.
 READER_KEYS = ("dvl_topic", "imu_topic", "truth_topic", "dvl_frame_id", "imu_frame_id", "world", "body",
-               "dvl_mounting", "imu_mounting",
+               "dvl_frames", "imu_frames", "dvl_mounting", "imu_mounting",
                "receive_time", "csv_mapping", "run", "fix_topic", "fix_std", "datum", "depth_topic",
-               "water_density", "atmospheric_pressure", "fix_period")
+               "water_density", "atmospheric_pressure", "fix_period", "holdout_topic", "holdout_every")
+#: READER_KEYS that choose which fixes are fed (applied by evaluate, not by the reader).
+SELECTION_KEYS = ("fix_period", "holdout_topic", "holdout_every")
 
 
 def reader_namespace(options: Optional[dict] = None, quiet: bool = True) -> argparse.Namespace:
@@ -292,7 +334,8 @@ def reader_namespace(options: Optional[dict] = None, quiet: bool = True) -> argp
         raise ValueError(f"unknown reader option(s) {', '.join(unknown)}; accepted: {', '.join(READER_KEYS)}")
     args = build_parser().parse_args(["replay", "LOG", "-o", "OUT"])
     for key, value in options.items():
-        if key == "fix_topic" and isinstance(value, str):
+        if key in ("fix_topic", "holdout_topic", "fix_period") and isinstance(value, (str, int, float)) \
+                and not isinstance(value, bool):
             value = [value]
         setattr(args, key, value)
     args.quiet = quiet
@@ -307,7 +350,7 @@ def read_log(args, path: Path, config, frames, mapping, fix_options, cache=None)
     if cache is None:
         return build(), ""
     from .io.loader import is_bag
-    options = {k: getattr(args, k, None) for k in READER_KEYS if k != "fix_period"}
+    options = {k: getattr(args, k, None) for k in READER_KEYS if k not in SELECTION_KEYS}
     if is_bag(path):  # the bag reader fills DVL covariances from it
         options["default_dvl_std"] = config.default_dvl_std
     return cache.log(path, options, build)
@@ -352,7 +395,8 @@ def _write_run(folder: Path, run, log, record, path: Path, tum: bool = False) ->
     summary = {"log": display_path(path), "run_name": record.name, "reader": log.report,
                "warnings": list(record.warnings),
                "estimator": {k: v for k, v in run.result.stats.items() if k != "reader"},
-               "config": run.config.to_dict() if run.config is not None else None}
+               "config": run.config.to_dict() if run.config is not None else None,
+               "innovation": run.innovation}
     files.append(write_json(folder / "summary.json", summary, default=str))
     return files
 
@@ -405,6 +449,9 @@ def cmd_replay(args) -> int:
                         _warn("replay", f"{record.input}: {w}")
                     run = evaluate(log, config, progress=ProgressBar(f"estimate {record.name}", not args.quiet),
                                    fix_period=fix_options["fix_period"])
+                    for w in systematic_rejection_warnings(run):
+                        record.warnings.append(w)
+                        _warn("replay", f"{record.input}: {w}")
                     if single:
                         run_files = _write_run(stage, run, log, record, record.path, tum=args.tum)
                         record.folder = "."
@@ -467,6 +514,14 @@ def cmd_replay(args) -> int:
             print("gridnav replay: --strict: exit status 3 because of the warnings above", file=sys.stderr)
             return EXIT_WARNINGS
     return EXIT_OK
+
+
+def systematic_rejection_warnings(run) -> list:
+    """gridnav.fixes.systematic_rejections of a run's fed fixes (fixes.csv's decisions)."""
+    from . import fixes as gf
+    if run.fixes is None:
+        return []
+    return gf.systematic_rejections(gf.decision_tally(run.fix_table()))
 
 
 def _grid_option(items) -> dict:
@@ -571,7 +626,7 @@ def _sweep_inputs(args):
         overrides["duration_s"] = args.duration
     if (overrides or args.seeds) and not args.scenario:
         raise ValueError("--seeds, --set and --duration apply to --scenario")
-    sim_reader = {"fix_period": args.fix_period} if args.fix_period is not None else {}
+    sim_reader = {k: getattr(args, k) for k in SELECTION_KEYS if getattr(args, k, None) is not None}
     for name in args.scenario or []:
         for seed in parse_seeds(args.seeds or "1"):
             specs.append(LogSpec(name=f"{Path(name).stem}_seed{seed}", scenario=name, seed=seed,
@@ -849,6 +904,29 @@ TUM_HELP = ("also write each estimator's trajectory (grid.tum, ekf.tum, dead_rec
             "reference (reference.tum) in TUM format, for evo_ape / evo_rpe")
 
 
+def evaluation_options(p) -> None:
+    """--fix-period, --holdout-topic, --holdout-every: which fixes are fed and which withheld."""
+    p.add_argument("--fix-period", action="append", default=None, metavar="[SOURCE=]S",
+                   help="feed at most one fix per S seconds of each source (the first in each of its windows) and "
+                        "withhold the rest; SOURCE=S (repeatable) gives one source (a fix topic; simulated: usbl, "
+                        "gps) its own period, the plain S stays that of the others; without a truth the withheld "
+                        "fixes are the metrics' reference")
+    p.add_argument("--holdout-topic", action="append", default=None, metavar="SOURCE",
+                   help="feed none of this source's fixes (repeatable): all of them are the reference, the other "
+                        "sources are fed")
+    p.add_argument("--holdout-every", type=int, default=None, metavar="N",
+                   help="withhold every Nth fix of each source (N >= 2) as the reference, feed the others")
+
+
+def frame_options(p) -> None:
+    """--dvl-frames and --imu-frames: per-sensor conventions over --world/--body."""
+    p.add_argument("--dvl-frames", default=None, metavar="BODY",
+                   help="the DVL's own axes, frd or flu (a Water Linked A50: frd); default --body")
+    p.add_argument("--imu-frames", default=None, metavar="WORLD/BODY",
+                   help="the IMU's conventions, e.g. ned/frd (ArduSub's raw IMU) or enu/flu (REP-103, the "
+                        "autopilot bridge); default --world/--body")
+
+
 def reader_options(p) -> None:
     """replay's reader options (shared by sweep and tune) and --fail-fast."""
     p.add_argument("--dvl-topic", default=None)
@@ -862,6 +940,7 @@ def reader_options(p) -> None:
                    help="world frame of IMU orientations (bags: default enu; CSV: overrides the mapping)")
     p.add_argument("--body", choices=["flu", "frd"], default=None,
                    help="axis convention of the sensors (bags: default flu; CSV: overrides the mapping)")
+    frame_options(p)
     p.add_argument("--dvl-mounting", default=None, help='e.g. "0,0,180deg" or "quat:0,0,1,0"')
     p.add_argument("--imu-mounting", default=None)
     p.add_argument("--receive-time", action="store_true", help="use bag receive time instead of header stamps")
@@ -887,9 +966,7 @@ def reader_options(p) -> None:
                    help="water density for FluidPressure depth, kg/m^3 (default 1025, sea water; fresh 997)")
     g.add_argument("--atmospheric-pressure", type=float, default=None, metavar="PA",
                    help="surface pressure for FluidPressure depth, Pa (default 101325; 0 for gauge pressure)")
-    g.add_argument("--fix-period", type=float, default=None, metavar="S",
-                   help="feed at most one fix per S seconds (the first in each window, over all sources) and "
-                        "withhold the rest: without a truth the withheld fixes are the metrics' reference")
+    evaluation_options(g)
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -927,10 +1004,14 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--set", action="append", metavar="KEY=VALUE", help="scenario override, e.g. dvl.rate_hz=5")
     p.add_argument("--bag", default=None,
                    help="also write the run as a ROS 1 bag (stamps from 1000 s: ROS time 0 means unset)")
+    p.add_argument("--bag-dvl-frames", default=None, metavar="BODY",
+                   help="axes of the bag's DVL messages (/dvl/data A50 and /dvl/twist): flu (default) or frd "
+                        "(as a Water Linked A50 publishes)")
+    p.add_argument("--bag-imu-frames", default=None, metavar="WORLD/BODY",
+                   help="conventions of the bag's /imu/data: enu/flu (default, REP-103) or ned/frd (ArduSub's "
+                        "raw IMU); fixes, truth and odometry stay ENU")
     p.add_argument("--animate", action="store_true", help="also write a GIF of the network activity")
-    p.add_argument("--fix-period", type=float, default=None, metavar="S",
-                   help="feed at most one of the scenario's position fixes per S seconds (the first in each "
-                        "window, over all sources) and withhold the rest (listed in fixes.csv)")
+    evaluation_options(p)
     p.add_argument("--tum", action="store_true", help=TUM_HELP)
     estimator_options(p)
     p.set_defaults(func=cmd_simulate)
@@ -1031,6 +1112,7 @@ def build_parser() -> argparse.ArgumentParser:
                    help="bags: read only the IMU messages with this header.frame_id (two IMUs on one topic)")
     p.add_argument("--world", choices=["enu", "ned"], default=None)
     p.add_argument("--body", choices=["flu", "frd"], default=None)
+    frame_options(p)
     p.add_argument("--dvl-mounting", default=None)
     p.add_argument("--imu-mounting", default=None)
     p.add_argument("--receive-time", action="store_true", help="use bag receive time instead of header stamps")
