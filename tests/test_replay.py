@@ -101,15 +101,17 @@ def test_demo_writes_every_artefact(tmp_path, capsys):
     assert cli.main(["demo", "-o", str(out), "-q"]) == 0
     doc = json.loads((out / "metrics.json").read_text())
     assert set(doc) == {"circle", "rectangle_waves", "harbour_gnss"}
-    # The fix-aided section: one fix per 20 s fed; the fusion beside grid and EKF, its heading
-    # offset drawn against the simulated truth (the note gives the figures).
+    # The fix-aided section: one fix per 20 s fed; the fusion and the smoother beside grid and EKF,
+    # the heading offset drawn against the simulated truth (the note gives the figures).
     harbour = doc.pop("harbour_gnss")
-    assert set(harbour) == {"grid", "ekf", "fusion", "dead_reckoning", "grid_vs_dead_reckoning_pct"}
+    assert set(harbour) == {"grid", "ekf", "fusion", "smoothed", "dead_reckoning", "grid_vs_dead_reckoning_pct",
+                            "consistency"}
     assert harbour["fusion"]["rmse_m"] < harbour["dead_reckoning"]["rmse_m"]
+    assert harbour["smoothed"]["rmse_m"] < harbour["fusion"]["rmse_m"]
     for kind in ("trajectories", "errors", "fusion"):
         assert (out / "harbour_gnss" / f"harbour_gnss_{kind}.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     for name, entry in doc.items():
-        assert set(entry) == {"grid", "ekf", "dead_reckoning", "grid_vs_dead_reckoning_pct"}
+        assert set(entry) == {"grid", "ekf", "dead_reckoning", "grid_vs_dead_reckoning_pct", "consistency"}
         for est in ("grid", "ekf", "dead_reckoning"):
             assert set(entry[est]) == {"rmse_m", "max_error_m", "final_error_m", "drift_pct", "distance_m",
                                        "median_error_m", "p95_error_m", "within_1m_pct", "within_2m_pct",
@@ -133,7 +135,8 @@ def test_simulate_cli_writes_bag_and_csv(tmp_path):
                      "-q"]) == 0
     assert (out / "circle_activity.gif").read_bytes()[:4] == b"GIF8"
     header = (out / "trajectory.csv").read_text().splitlines()[0]
-    assert header == "t,grid_x,grid_y,ekf_x,ekf_y,dr_x,dr_y,ref_x,ref_y,fusion_x,fusion_y,z,gap"
+    assert header == ("t,grid_x,grid_y,ekf_x,ekf_y,dr_x,dr_y,ref_x,ref_y,fusion_x,fusion_y,z,gap,"
+                      + ",".join(f"{k}_cov_{c}" for k in ("grid", "ekf", "dr", "fusion") for c in ("xx", "xy", "yy")))
     assert bag.stat().st_size > 0
     # ROS time 0 means "unset": the bag starts at 1000 s, so no stamp is replaced on reading.
     log = read_bag(bag)

@@ -148,7 +148,7 @@ def cmd_simulate(args) -> int:
     run = run_scenario(args.scenario, args.output, seed=args.seed, overrides=overrides or None,
                        config=_estimator_config(args), bag=args.bag, show_progress=not args.quiet,
                        animate=args.animate, fix_period=selection, tum=args.tum,
-                       bag_frames=_bag_frames(args))
+                       bag_frames=_bag_frames(args), smooth=args.smooth)
     _print_table({run.name: run.entry})
     for note in run.notes:
         print(note)
@@ -390,8 +390,8 @@ def _write_run(folder: Path, run, log, record, path: Path, tum: bool = False) ->
     files += [f for f in [write_fixes_csv(folder / "fixes.csv", run)] if f]
     files += write_run_artefacts(folder, run, log)
     if tum:  # --tum: each estimator's trajectory and the reference, for evo
-        from .io.tum import write_run_tum
-        files += write_run_tum(folder, run.result, log.truth)
+        from .experiment import write_tum_files
+        files += write_tum_files(folder, run, log)
     summary = {"log": display_path(path), "run_name": record.name, "reader": log.report,
                "warnings": list(record.warnings),
                "estimator": {k: v for k, v in run.result.stats.items() if k != "reader"},
@@ -448,7 +448,7 @@ def cmd_replay(args) -> int:
                     for w in record.warnings:
                         _warn("replay", f"{record.input}: {w}")
                     run = evaluate(log, config, progress=ProgressBar(f"estimate {record.name}", not args.quiet),
-                                   fix_period=fix_options["fix_period"])
+                                   fix_period=fix_options["fix_period"], smooth=args.smooth)
                     for w in systematic_rejection_warnings(run):
                         record.warnings.append(w)
                         _warn("replay", f"{record.input}: {w}")
@@ -900,8 +900,12 @@ def cmd_scenarios(args) -> int:
     return 0
 
 
-TUM_HELP = ("also write each estimator's trajectory (grid.tum, ekf.tum, dead_reckoning.tum) and the "
-            "reference (reference.tum) in TUM format, for evo_ape / evo_rpe")
+TUM_HELP = ("also write each estimator's trajectory (grid.tum, ekf.tum, dead_reckoning.tum, fusion.tum where "
+            "the fusion took fixes, smoothed.tum with --smooth) and the reference (reference.tum: the truth, "
+            "or else the fixes withheld by --fix-period) in TUM format, for evo_ape / evo_rpe")
+SMOOTH_HELP = ("also run the offline fixed-interval RTS smoother over the grid-Kalman fusion (needs fixes): the "
+               "'smoothed' estimator in metrics.json, smoothed_x, smoothed_y in trajectory.csv, the figures; "
+               "withheld fixes never reach it")
 
 
 def evaluation_options(p) -> None:
@@ -1013,6 +1017,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--animate", action="store_true", help="also write a GIF of the network activity")
     evaluation_options(p)
     p.add_argument("--tum", action="store_true", help=TUM_HELP)
+    p.add_argument("--smooth", action="store_true", help=SMOOTH_HELP)
     estimator_options(p)
     p.set_defaults(func=cmd_simulate)
 
@@ -1029,6 +1034,7 @@ def build_parser() -> argparse.ArgumentParser:
                    help="columnar log cache (gridnav.logcache): read each log once into Parquet tables under DIR "
                         "and reuse them while the log, the reader options and the reader are unchanged")
     p.add_argument("--tum", action="store_true", help=TUM_HELP)
+    p.add_argument("--smooth", action="store_true", help=SMOOTH_HELP)
     estimator_options(p)
     p.set_defaults(func=cmd_replay)
 
