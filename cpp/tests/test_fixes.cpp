@@ -201,6 +201,11 @@ TEST(VerticalChannel, DepthAndVerticalVelocityMakeZ) {
   const double before = z.variance();
   z.predict(30.0);
   EXPECT_GT(z.variance() - before, (0.5 * 10.0) * (0.5 * 10.0));
+  // A stamp absurdly far ahead (found by the fuzz suite): the variance saturates at (11 km)^2, finite.
+  z.predict(4e296);
+  EXPECT_DOUBLE_EQ(z.variance(), 11000.0 * 11000.0);
+  EXPECT_EQ(z.add_depth(4e296, 2.5, 1e-4), gridnav::DepthDecision::kAccepted);
+  EXPECT_NEAR(z.z(), -2.5, 1e-6);
 }
 
 TEST(VerticalChannel, DepthGateRefusesAnOutlierAndRecoversFromAStep) {

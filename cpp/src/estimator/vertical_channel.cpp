@@ -6,6 +6,12 @@
 
 namespace gridnav {
 
+namespace {
+// The variance of z never exceeds that of a depth anywhere in the ocean (11 km, eq. 83): past
+// that z is simply unknown, and the cap keeps a gap of any length (or a stamp far ahead) finite.
+constexpr double kMaxVariance = 11000.0 * 11000.0;  // m^2
+}  // namespace
+
 void VerticalChannel::predict(double t) {
   if (!std::isfinite(t_)) {  // the first call only sets the time
     t_ = t;
@@ -22,6 +28,7 @@ void VerticalChannel::predict(double t) {
   }
   const double unknown = (t - t_) - held;
   if (unknown > 0.0 && (w_since_ || has_depth_)) var_ += (gap_speed_std_ * unknown) * (gap_speed_std_ * unknown);
+  var_ = std::min(var_, kMaxVariance);
   t_ = t;
 }
 
@@ -34,7 +41,7 @@ void VerticalChannel::set_velocity(double t, double w, double var) {
   if (w_since_ && std::isfinite(t_) && t > t_ && t - *w_since_ <= max_gap_s_) {
     const double dt = t - t_;
     z_ += 0.5 * (w_ + w) * dt;
-    var_ += 0.25 * ((2.0 * held_ + 1.0) * w_var_ + std::max(var, 0.0)) * dt * dt;
+    var_ = std::min(var_ + 0.25 * ((2.0 * held_ + 1.0) * w_var_ + std::max(var, 0.0)) * dt * dt, kMaxVariance);
     t_ = t;
   } else {
     predict(t);
