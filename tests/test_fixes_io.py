@@ -194,9 +194,17 @@ def test_info_suggests_fix_and_depth_topics_quoted(survey, tmp_path):
     assert info["topics"]["/usbl/pose"]["role"] == "fix (suggested)"
     cmd = info["suggested_command"]
     assert f"'{spaced}'" in cmd
-    # NavSatFix and pose fixes: the command asks for the world frame's origin, and a note says why.
-    assert "--fix-topic /gps/fix --fix-topic /usbl/pose --datum LAT,LON --depth-topic /pressure" in cmd
-    assert any("replace LAT,LON" in n and "/gps/fix" in n for n in info["notes"])
+    # NavSatFix and pose fixes: the command gives the first valid GPS fix as the datum (what replay
+    # takes without one), and a note says the poses' world frame origin is the better choice.
+    lat, lon, alt = info["datum"]
+    assert (f"--fix-topic /gps/fix --fix-topic /usbl/pose --datum {lat!r},{lon!r},{alt!r} --depth-topic /pressure"
+            in cmd)
+    assert "LAT" not in cmd
+    assert any("give it as --datum instead" in n and "/gps/fix" in n for n in info["notes"])
+    gps = read_bag(spaced, fix_topics=["/gps/fix"]).report["datum"]
+    # rounded to 1e-10 deg (0.01 mm) and 1 mm of altitude
+    assert (lat, lon) == pytest.approx((gps["lat_deg"], gps["lon_deg"]), abs=1e-10)
+    assert alt == pytest.approx(gps["alt_m"], abs=5e-4)
 
 
 # --- hand-built bags ---------------------------------------------------------------------------

@@ -154,9 +154,11 @@ def test_info_lists_a_ros2_bag(bags, storage, capsys):
     for key in ("start_s", "end_s", "message_count", "topics", "dvl_topic", "imu_topic", "truth_topic"):
         assert info[key] == ros1[key], key
     assert info["problems"] == []
-    assert cli.main(["info", str(bags[storage])]) == 0
+    assert cli.main(["info", str(bags[storage]), "--json"]) == 0
     out = capsys.readouterr().out
     assert '"format": "rosbag2"' in out and f"gridnav replay {bags[storage]}" in out
+    assert cli.main(["info", str(bags[storage])]) == 0
+    assert f"ROS 2 bag ({storage})" in capsys.readouterr().out.splitlines()[0]
 
 
 @pytest.mark.parametrize("storage", STORAGES)

@@ -1,4 +1,4 @@
-"""Command line: gridnav demo | simulate | replay | sweep | tune | ratemap | info | scenarios."""
+"""Command line: gridnav demo | simulate | replay | sweep | tune | ratemap | info | compare | params | scenarios."""
 from __future__ import annotations
 
 import argparse
@@ -351,7 +351,7 @@ def cmd_replay(args) -> int:
     for note in input_notes:
         print(note)
 
-    doc, files, notes, warnings = {}, [], [], []
+    doc, files, warnings, run_notes, reader_reports = {}, [], [], {}, {}
     try:
         with staged_folder(out) as stage:
             stop = False
@@ -383,9 +383,11 @@ def cmd_replay(args) -> int:
                 record.status = "ok"
                 doc[record.name] = run.entry
                 files += run_files
-                notes += _stats_notes(run)
-                notes.append(f"{record.name}: reader report: "
-                             + json.dumps(log.report, default=str, sort_keys=True)[:2000])
+                prefix = f"{record.name}: "
+                run_notes[record.name] = {
+                    "hints": [str(n) for n in log.report.get("notes", [])],
+                    "notes": [n[len(prefix):] if n.startswith(prefix) else n for n in _stats_notes(run)]}
+                reader_reports[record.name] = log.report
                 warnings += [f"{record.name}: {w}" for w in record.warnings]
             if not doc:
                 raise _NothingReplayed()
@@ -394,8 +396,9 @@ def cmd_replay(args) -> int:
             files.append(gm.write_metrics_json(doc, stage / "metrics.json"))
             mapping_notes = [f"input {r.input} -> run {r.name}" + ("" if r.status == "ok" else f" ({r.status})")
                              for r in records]
-            report.write_report(stage, doc, files, mapping_notes + input_notes + notes, title="gridnav replay",
-                                warnings=warnings, failures=failures)
+            report.write_report(stage, doc, files, mapping_notes + input_notes, title="gridnav replay",
+                                warnings=warnings, failures=failures, run_notes=run_notes,
+                                reader_reports=reader_reports)
     except _NothingReplayed:
         print(f"gridnav replay: error: no input could be replayed; {display_path(out)} was left as it was",
               file=sys.stderr)
@@ -405,8 +408,12 @@ def cmd_replay(args) -> int:
               file=sys.stderr)
         return EXIT_ERROR
     _print_table(doc)
-    for note in notes[: 2 * len(records)]:
-        print(note)
+    for name, items in run_notes.items():  # every run's hints and notes, grouped by run
+        print(f"\n{name}:", file=sys.stderr)
+        for hint in items["hints"]:
+            print(f"  hint: {display_path(hint)}", file=sys.stderr)
+        for note in items["notes"]:
+            print(f"  {display_path(note)}", file=sys.stderr)
     if cache is not None:
         c = cache.stats
         print(f"log cache {display_path(cache.folder)}: {c.hits} hits, {c.misses} read and cached, {c.rebuilt} rebuilt")
@@ -753,28 +760,154 @@ def cmd_ratemap(args) -> int:
     return 0
 
 
-def cmd_info(args) -> int:
+def _rate(n: int, span: Optional[float]) -> str:
+    return f"{(n - 1) / span:.1f}" if span and n > 1 else "-"
+
+
+def _print_rows(header: List[str], rows: List[List[str]], right=()) -> None:
+    """A plain text table, columns as wide as their widest cell; ``right``: right-aligned columns."""
+    widths = [max(len(str(x)) for x in col) for col in zip(header, *rows)]
+    for row in [header] + rows:
+        print("  ".join(str(c).rjust(w) if i in right else str(c).ljust(w)
+                        for i, (c, w) in enumerate(zip(row, widths))).rstrip())
+
+
+def _print_notes(notes: List[str], title: str = "notes") -> None:
+    from .outputs import display_path
+    if notes:
+        print(f"\n{title}:")
+        for note in notes:
+            print(f"  - {display_path(str(note))}")
+
+
+def _info_csv(args, path: Path) -> int:
     import shlex
+
+    import numpy as np
+    from .io import load_log
+    from .io.csvlog import matching_presets
+    from .outputs import display_path
+    mapping, why = args.csv_mapping, ""
+    if mapping is None:  # the default mapping, or the preset whose columns this file has
+        presets = matching_presets(path)
+        if presets and "default" not in presets:
+            mapping = presets[0]
+            why = (" (its columns match this file; the default mapping's do not"
+                   + (f"; also matching: {', '.join(presets[1:])}" if presets[1:] else "") + ")")
+    log = load_log(path, **({"mapping": mapping} if mapping else {}))
+    rep = log.report
+    if args.json:
+        print(json.dumps(rep, indent=2, default=str))
+    else:
+        print(display_path(f"{path}: CSV log {log.name}, read with mapping {rep.get('mapping', mapping)}{why}"))
+        print(f"frames: {rep.get('frames', '')}")
+        rows = []
+        for role, key, samples in (("DVL", "dvl_file", log.dvl), ("heading", "heading_file", log.imu),
+                                   ("depth", "depth_file", log.depth), ("fixes", "fixes_file", log.fixes),
+                                   ("reference", "reference_file", log.truth)):
+            if samples is None or not rep.get(key):
+                continue
+            t = np.asarray(samples.t, dtype=float)
+            span = float(t[-1] - t[0]) if len(t) else None
+            rows.append([role, Path(rep[key]).name, str(len(t)), f"{t[0]:.3f}" if len(t) else "-",
+                         f"{span:.1f}" if span is not None else "-", _rate(len(t), span)])
+        print()
+        _print_rows(["role", "file", "rows", "first t (s)", "span (s)", "rate (Hz)"], rows, right=(2, 3, 4, 5))
+        _print_notes(rep.get("notes", []))
+    for warning in rep.get("warnings", []):
+        _warn("info", f"{path}: {warning}")
+    option = f" --csv-mapping {shlex.quote(mapping)}" if mapping else ""
+    print(display_path(f"\nsuggested: gridnav replay {shlex.quote(str(path))}{option} "
+                       f"-o {shlex.quote('out/' + log.name)}"))
+    return 0
+
+
+def cmd_info(args) -> int:
     from .io import bag_info
     from .io.loader import is_bag
     from .outputs import display_path
     path = Path(args.log)
     if not is_bag(path):  # ROS 1 and ROS 2 bags get the bag listing
-        from .io import load_log
-        log = load_log(path, **({"mapping": args.csv_mapping} if args.csv_mapping else {}))
-        print(display_path(f"{path}: CSV log {log.name}: {len(log.dvl)} DVL rows "
-                           f"({log.dvl.t[0]:.3f} .. {log.dvl.t[-1]:.3f} s), {len(log.imu)} heading rows"))
-        print(json.dumps(log.report, indent=2, default=str))
-        for warning in log.report.get("warnings", []):
-            _warn("info", f"{path}: {warning}")
-        mapping = f" --csv-mapping {shlex.quote(args.csv_mapping)}" if args.csv_mapping else ""
-        print(display_path(f"\nsuggested: gridnav replay {shlex.quote(str(path))}{mapping} "
-                           f"-o {shlex.quote('out/' + log.name)}"))
-        return 0
+        return _info_csv(args, path)
+    if args.csv_mapping:
+        raise ValueError("--csv-mapping applies to CSV logs; this is a bag")
     info = bag_info(path)
-    print(json.dumps({k: v for k, v in info.items() if k != "suggested_command"}, indent=2, default=str))
+    if args.json:
+        print(json.dumps({k: v for k, v in info.items() if k != "suggested_command"}, indent=2, default=str))
+    else:
+        kind = "ROS 1 bag" if info["format"] == "rosbag1" else f"ROS 2 bag ({info.get('storage')})"
+        start = f", from t = {info['start_s']:.3f} s" if info.get("start_s") is not None else ""
+        print(display_path(f"{path}: {kind}, {info['duration_s']:.1f} s{start}, {info['message_count']} messages"))
+        rows = [[topic, t["type"], str(t["count"]), _rate(t["count"], info["duration_s"]), t["role"] or ""]
+                for topic, t in info["topics"].items()]
+        print()
+        _print_rows(["topic", "type", "count", "rate (Hz)", "role"], rows, right=(2, 3))
+        if info.get("datum"):
+            lat, lon, alt = info["datum"]
+            print(f"\ndatum (first valid NavSatFix): lat {lat!r} deg, lon {lon!r} deg, alt {alt!r} m")
+        _print_notes(info["notes"])
+        _print_notes(info["problems"], "problems")
     if info.get("suggested_command"):
         print("\nsuggested:", display_path(info["suggested_command"]))
+    return 0
+
+
+def cmd_compare(args) -> int:
+    from .compare import compare_runs
+    from .outputs import display_path
+    out = _output_folder(args) if args.output is not None else None
+    result = compare_runs(args.runs, out, estimator=args.estimator)
+    print(result["markdown"])
+    if out is not None:
+        print(f"\nwrote {display_path(out)}/compare.md, compare.json, trajectories.png")
+    return 0
+
+
+def _default_text(value) -> str:
+    if isinstance(value, float):
+        return f"{value:.6g}"
+    if isinstance(value, (tuple, list)):
+        return "[" + ", ".join(_default_text(v) for v in value) + "]"
+    return str(value)
+
+
+def parameter_table() -> List[dict]:
+    """Every estimator parameter: name, default (EstimatorConfig), unit and meaning
+    (config_types.FIELD_DOCS), accepted values (config_types.FIELD_TYPES: the C++ core's ranges)."""
+    from dataclasses import fields
+    from .config_types import FIELD_DOCS, FIELD_TYPES
+    from .pipeline import EstimatorConfig
+    defaults = EstimatorConfig().to_dict()
+    rows = []
+    for f in fields(EstimatorConfig):
+        kind, accepted = FIELD_TYPES[f.name]
+        meaning, unit = FIELD_DOCS[f.name]
+        rows.append({"name": f.name, "default": defaults[f.name], "unit": unit, "meaning": meaning,
+                     "accepted": ("one of " + ", ".join(accepted)) if kind == "choice" else accepted})
+    return rows
+
+
+def cmd_params(args) -> int:
+    rows = parameter_table()
+    if args.name:
+        from .config_types import FIELD_DOCS, unknown_names_message
+        names = [r["name"] for r in rows]
+        unknown = [n for n in args.name if n not in names]
+        if unknown:
+            raise ValueError(unknown_names_message(unknown, names, "estimator parameter",
+                                                   {k: v[0] for k, v in FIELD_DOCS.items()}))
+        rows = [r for r in rows if r["name"] in args.name]
+    if args.json:
+        print(json.dumps(rows, indent=2, default=list))
+        return 0
+    for r in rows:
+        unit = f" {r['unit']}" if r["unit"] else ""
+        print(f"{r['name']} = {_default_text(r['default'])}{unit}")
+        print(f"    {r['meaning']}")
+        print(f"    accepted: {r['accepted']}")
+    if not args.name:
+        print(f"\n{len(rows)} parameters; set them with --param NAME=VALUE or --params-file FILE.toml "
+              "([estimator] table), in the node under ~estimator/ (ros1_node/config/gridnav.yaml)")
     return 0
 
 
@@ -786,21 +919,27 @@ def cmd_scenarios(args) -> int:
     return 0
 
 
+DVL_TOPIC_HELP = ("DVL topic: TwistWithCovarianceStamped, TwistStamped, Odometry or the A50's DVL (default: "
+                  "/dvl/twist or /dvl/data if present, else the only DVL-type topic; gridnav info lists them)")
+IMU_TOPIC_HELP = ("IMU topic, sensor_msgs/Imu with orientation (default: /imu/data if present, else the only "
+                  "Imu topic)")
+IMU_MOUNTING_HELP = 'IMU mounting rotation R_body_imu, as --dvl-mounting (e.g. "0,0,90deg")'
+
 TUM_HELP = ("also write each estimator's trajectory (grid.tum, ekf.tum, dead_reckoning.tum) and the "
             "reference (reference.tum) in TUM format, for evo_ape / evo_rpe")
 
 
 def reader_options(p) -> None:
     """replay's reader options (shared by sweep and tune) and --fail-fast."""
-    p.add_argument("--dvl-topic", default=None)
-    p.add_argument("--imu-topic", default=None)
+    p.add_argument("--dvl-topic", default=None, help=DVL_TOPIC_HELP)
+    p.add_argument("--imu-topic", default=None, help=IMU_TOPIC_HELP)
     p.add_argument("--truth-topic", default=None, help='reference topic ("" for none)')
     p.add_argument("--world", choices=["enu", "ned"], default=None,
                    help="world frame of IMU orientations (bags: default enu; CSV: overrides the mapping)")
     p.add_argument("--body", choices=["flu", "frd"], default=None,
                    help="axis convention of the sensors (bags: default flu; CSV: overrides the mapping)")
     p.add_argument("--dvl-mounting", default=None, help='e.g. "0,0,180deg" or "quat:0,0,1,0"')
-    p.add_argument("--imu-mounting", default=None)
+    p.add_argument("--imu-mounting", default=None, help=IMU_MOUNTING_HELP)
     p.add_argument("--receive-time", action="store_true", help="use bag receive time instead of header stamps")
     p.add_argument("--csv-mapping", default=None, help="CSV column mapping preset or TOML file")
     p.add_argument("--run", default=None, help="run name in a folder of CSV runs (<run>_dvl.csv ...)")
@@ -835,7 +974,10 @@ def build_parser() -> argparse.ArgumentParser:
 
     def estimator_options(p):
         p.add_argument("--param", action="append", metavar="KEY=VALUE",
-                       help="estimator parameter (gridnav.pipeline.EstimatorConfig), e.g. sigma=0.2, alpha=0.5")
+                       help="estimator parameter (gridnav.pipeline.EstimatorConfig; `gridnav params` lists every one "
+                            "with its meaning, unit, default and range), e.g. sigma=0.2, alpha=0.5; "
+                            "fix_rejection_threshold (default 3.717) is the fixes' Mahalanobis gate in standard "
+                            "deviations: 3.717 = chi-square, 2 dof, 99.9 %%")
         p.add_argument("--no-ekf", action="store_true", help="run grid cells and dead reckoning only")
         p.add_argument("--process-noise-covariance", metavar="D1,..,D6",
                        help="EKF process noise diagonal (x, y, yaw, vx, vy, vyaw), per second")
@@ -850,15 +992,17 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser("demo", help="both paper experiments in simulation: plots, metrics, report")
     p.add_argument("-o", "--output", default="out/demo", help="output folder (default out/demo)")
-    p.add_argument("--seed", type=int, default=1)
+    p.add_argument("--seed", type=int, default=1, help="seed of the simulations (default 1)")
     p.add_argument("--animate", action="store_true", help="also write a GIF of the network activity per scenario")
     p.add_argument("-q", "--quiet", action="store_true", help="no progress bars")
     p.set_defaults(func=cmd_demo)
 
     p = sub.add_parser("simulate", help="simulate one scenario (built-in name or TOML file) and run the estimators")
-    p.add_argument("scenario")
-    p.add_argument("-o", "--output", required=True)
-    p.add_argument("--seed", type=int, default=None)
+    p.add_argument("scenario", help="built-in scenario name (gridnav scenarios lists them) or a scenario TOML file")
+    p.add_argument("-o", "--output", required=True,
+                   help="output folder: metrics.json, report.md, trajectory.csv, summary.json and figures")
+    p.add_argument("--seed", type=int, default=None,
+                   help="seed of the simulated sensor noise (default: the scenario's seed)")
     p.add_argument("--duration", type=_duration, default=None, help="seconds of simulated time")
     p.add_argument("--dvl-noise", type=float, default=None, help="DVL white noise std, m/s")
     p.add_argument("--set", action="append", metavar="KEY=VALUE", help="scenario override, e.g. dvl.rate_hz=5")
@@ -876,7 +1020,9 @@ def build_parser() -> argparse.ArgumentParser:
                        help="replay ROS 1 / ROS 2 bags or CSV logs through grid cells, EKF and dead reckoning")
     p.add_argument("logs", nargs="+", help="bag files, ROS 2 bags (folders, .db3 or .mcap files), folders of "
                                           "bags, CSV logs or run folders")
-    p.add_argument("-o", "--output", required=True)
+    p.add_argument("-o", "--output", required=True,
+                   help="output folder: metrics.json, runs.json, report.md; with several logs one sub-folder "
+                        "per run (trajectory.csv, summary.json, figures)")
     reader_options(p)
     p.add_argument("--strict", action="store_true",
                    help="exit with status 3 when a log was read with warnings (a clock jump worked around, "
@@ -959,13 +1105,15 @@ def build_parser() -> argparse.ArgumentParser:
                    help="trajectory the maps are drawn over: the grid-cell estimate (default), the reference, "
                         "or dead reckoning")
     p.add_argument("--no-predicted", action="store_true", help="do not mark the predicted field centres")
-    p.add_argument("--dvl-topic", default=None)
-    p.add_argument("--imu-topic", default=None)
+    p.add_argument("--dvl-topic", default=None, help=DVL_TOPIC_HELP)
+    p.add_argument("--imu-topic", default=None, help=IMU_TOPIC_HELP)
     p.add_argument("--truth-topic", default=None, help='reference topic ("" for none)')
-    p.add_argument("--world", choices=["enu", "ned"], default=None)
-    p.add_argument("--body", choices=["flu", "frd"], default=None)
-    p.add_argument("--dvl-mounting", default=None)
-    p.add_argument("--imu-mounting", default=None)
+    p.add_argument("--world", choices=["enu", "ned"], default=None,
+                   help="world frame of IMU orientations (bags: default enu; CSV: overrides the mapping)")
+    p.add_argument("--body", choices=["flu", "frd"], default=None,
+                   help="axis convention of the sensors (bags: default flu; CSV: overrides the mapping)")
+    p.add_argument("--dvl-mounting", default=None, help='DVL mounting rotation, e.g. "0,0,180deg" or "quat:0,0,1,0"')
+    p.add_argument("--imu-mounting", default=None, help=IMU_MOUNTING_HELP)
     p.add_argument("--receive-time", action="store_true", help="use bag receive time instead of header stamps")
     p.add_argument("--csv-mapping", default=None, help="CSV column mapping preset or TOML file")
     p.add_argument("--run", default=None, help="run name in a folder of CSV runs")
@@ -973,9 +1121,30 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(func=cmd_ratemap)
 
     p = sub.add_parser("info", help="list a log's topics and types and suggest a command line")
-    p.add_argument("log")
-    p.add_argument("--csv-mapping", default=None)
+    p.add_argument("log", help="a ROS 1 / ROS 2 bag, a CSV log (its DVL file) or a run folder")
+    p.add_argument("--csv-mapping", default=None,
+                   help="CSV column mapping preset or TOML file (default: the preset whose columns match)")
+    p.add_argument("--json", action="store_true", help="print what was found as JSON instead of a table")
     p.set_defaults(func=cmd_info)
+
+    p = sub.add_parser("compare", help="runs side by side: metrics, parameter differences, one trajectory overlay",
+                       description="Compare runs written by gridnav replay or simulate: each RUN_DIR is an -o folder "
+                                   "(a multi-log replay folder stands for all its runs) or one run's sub-folder. "
+                                   "Prints the metrics side by side (metrics.json) and the estimator parameters "
+                                   "that differ (summary.json's config); with -o also writes compare.md, "
+                                   "compare.json and trajectories.png (one estimator's trajectories overlaid, "
+                                   "from trajectory.csv).")
+    p.add_argument("runs", nargs="+", metavar="RUN_DIR", help="output folders of gridnav replay / simulate")
+    p.add_argument("-o", "--output", default=None,
+                   help="also write compare.md, compare.json and trajectories.png into this folder")
+    p.add_argument("--estimator", default="grid", choices=["grid", "ekf", "dead_reckoning", "fusion"],
+                   help="whose trajectories the figure overlays (default grid)")
+    p.set_defaults(func=cmd_compare)
+
+    p = sub.add_parser("params", help="every estimator parameter: meaning, unit, default and accepted range")
+    p.add_argument("name", nargs="*", help="only these parameters (default: all)")
+    p.add_argument("--json", action="store_true", help="print a JSON list (name, default, unit, meaning, accepted)")
+    p.set_defaults(func=cmd_params)
 
     p = sub.add_parser("scenarios", help="list built-in scenarios")
     p.set_defaults(func=cmd_scenarios)

@@ -111,3 +111,111 @@ def check_field_type(name: str, value) -> None:
     if kind == "cells" and (isinstance(value, (str, bytes)) or not hasattr(value, "__iter__")
                             or not all(_is_int(v) for v in value)):
         raise bad()
+
+
+#: What every EstimatorConfig field means and its unit ("" for none): the one description that
+#: ``gridnav params`` prints next to the default (EstimatorConfig) and the accepted values
+#: (FIELD_TYPES, whose ranges are the C++ core's).  tests/test_user_cli.py checks that every field
+#: has one and that the node's YAML template carries the same names and defaults.
+FIELD_DOCS = {
+    "nx": ("cells along x of each grid-cell sheet (twisted torus)", "cells"),
+    "ny": ("cells along y of each sheet", "cells"),
+    "I": ("recurrent weight intensity: w(d) = I exp(-d^2 / sigma^2) - T", ""),
+    "T": ("recurrent weight shift (the inhibition) in w(d)", ""),
+    "sigma": ("recurrent weight width in w(d) (the sheet is 1 x sqrt(3)/2)", "sheet units"),
+    "tau": ("Guanella's stabilisation constant (changes the activity scale only)", ""),
+    "metric": ("distance on the twisted torus", ""),
+    "method": ("recurrent product: fft or dense (same result; dense is O(N^2))", ""),
+    "seed": ("seed of the initial activity noise and of the neural noise", ""),
+    "alpha": ("velocity gain: sheet units per metre travelled", "1/m"),
+    "beta": ("rotation of the velocity input on the sheet", "rad"),
+    "gamma": ("metres per sheet unit when decoding the position (None: 1/alpha)", "m"),
+    "settle_steps": ("zero-velocity network steps at start-up to form the single bump (at least)", "steps"),
+    "settle_tolerance": ("settling goes on until the bump creeps less than this per step "
+                         "(0: exactly settle_steps)", "sheet units/step"),
+    "max_settle_steps": ("give up if the bump has not settled after this many steps", "steps"),
+    "max_shift": ("largest sheet shift per network step; a longer input is split into sub-steps",
+                  "sheet units"),
+    "ekf": ("run the EKF baseline (robot_localization's planar omnidirectional model)", ""),
+    "process_noise_covariance": ("EKF process noise, diagonal or 6x6 (x, y, yaw, vx, vy, vyaw); "
+                                 "None: robot_localization's template", "state units^2/s"),
+    "initial_estimate_covariance": ("EKF initial covariance, diagonal or 6x6; None: 1e-9 on the diagonal",
+                                    "state units^2"),
+    "default_dvl_std": ("DVL velocity std where a sample has no usable covariance", "m/s"),
+    "default_yaw_std": ("IMU yaw std where the IMU reports no variance (1 deg)", "rad"),
+    "default_yaw_rate_std": ("IMU yaw-rate std where none is reported (0.5 deg/s)", "rad/s"),
+    "use_yaw_rate": ("feed the gyro z rate to the EKF", ""),
+    "heading_bias_std": ("constant heading error (AHRS bias, DVL mounting yaw) in the grid and "
+                         "dead-reckoning uncertainty (2 deg)", "rad"),
+    "dvl_scale_std": ("relative DVL scale-factor error in that uncertainty; the fusion's prior", ""),
+    "max_speed_mps": ("a DVL sample faster than this is implausible and treated as invalid", "m/s"),
+    "max_gap_s": ("the last valid DVL velocity is held for at most this long; beyond it: a gap", "s"),
+    "gap_speed_std": ("speed uncertainty over a gap: covariances grow by (this * duration)^2", "m/s"),
+    "max_imu_gap_s": ("no heading is interpolated across a longer IMU gap", "s"),
+    "max_latency_s": ("a DVL sample still waiting for heading when one this much newer arrives is dropped",
+                      "s"),
+    "initial_position": ("start of every estimate, x, y (ENU)", "m"),
+    "initial_position_std": ("how well the start is known, per axis (0: exactly)", "m"),
+    "initial_z": ("z before the first depth sample (up)", "m"),
+    "attitude": ("auto: rotate the DVL velocity with roll and pitch where the IMU gives them; "
+                 "yaw: by yaw alone (the paper)", ""),
+    "heading_offset": ("known offset added to every IMU yaw (declination, mounting)", "rad"),
+    "fix_rejection_threshold": ("Mahalanobis gate of the position fixes (robot_localization's "
+                                "pose0_rejection_threshold); 3.717 = chi-square, 2 dof, 99.9 %", "std devs"),
+    "fix_recovery_count": ("successive, mutually agreeing rejected fixes that re-localize a drifted "
+                           "estimate (0: never)", "fixes"),
+    "grid_process_noise": ("the grid estimate's covariance growth between fixes once a fix anchored it",
+                           "m^2/s"),
+    "fix_delay_window_s": ("history kept so that a late fix is applied at its measurement time", "s"),
+    "default_depth_std": ("depth std where the message has none", "m"),
+    "fusion": ("run the grid-Kalman fusion (heading offset and DVL scale from the fixes)", ""),
+    "heading_offset_std": ("fusion: prior std of the heading offset (30 deg)", "rad"),
+    "heading_offset_random_walk": ("fusion: heading offset drift (0.1 deg per sqrt(s))", "rad/sqrt(s)"),
+    "dvl_scale_random_walk": ("fusion: DVL scale drift; its prior std is dvl_scale_std", "1/sqrt(s)"),
+    "record_cells": ("flat cell indices (iy * nx + ix; module m: m nx ny + j) whose activity every "
+                     "output carries", ""),
+    "modules": ("1: the paper's single module; M > 1: M modules of spacings (1/alpha) module_ratio^m; "
+                "or a list of spacings", "- or m"),
+    "module_ratio": ("spacing ratio of successive modules (Stensola et al. 2012: about 1.42)", ""),
+    "module_orientation_step": ("orientation step between successive modules (7 deg)", "rad"),
+    "phase_tolerance": ("largest phase residual a decoded position may leave", "sheet units"),
+    "decode_range_m": ("side of the square the global phase decoder searches when the track is lost", "m"),
+    "module_feedback": ("re-anchor every module to the decoded position when they disagree", ""),
+    "noise_std": ("neural noise per step, as a fraction of the mean activity (0: none)", ""),
+}
+
+
+def suggest_names(word: str, names, docs=None, n: int = 5):
+    """Names a mistyped ``word`` may have meant, best first: difflib's close matches, and names that
+    share a word of 3+ letters with it, in the name ("fix_gate" -> fix_...) or in its ``docs`` text
+    ({name: text}; "gate" -> fix_rejection_threshold); the more shared words, the earlier."""
+    import difflib
+    import re
+    names = list(names)
+    close = difflib.get_close_matches(word, names, n=n, cutoff=0.6)
+    tokens = {t for t in re.split(r"[^a-z0-9]+", str(word).lower()) if len(t) >= 3}
+    scores = {}
+    for name in names:
+        parts = set(re.split(r"[^a-z0-9]+", name.lower()))
+        text = str((docs or {}).get(name, "")).lower()
+        shared = sum(1 for t in tokens if t in parts or re.search(rf"\b{re.escape(t)}\b", text))
+        score = shared + (len(tokens) + 1 if name in close else 0)
+        if score:
+            scores[name] = score
+    def ratio(name):
+        return difflib.SequenceMatcher(None, word, name).ratio()
+    return sorted(scores, key=lambda k: (-scores[k], -ratio(k), names.index(k)))[:n]
+
+
+def unknown_names_message(unknown, names, what: str, docs=None) -> str:
+    """'unknown WHAT 'x' (did you mean a, b?)' for each unknown name; the full list only where
+    nothing is close."""
+    parts, lost = [], False
+    for word in unknown:
+        close = suggest_names(word, names, docs)
+        parts.append(f"{word!r} (did you mean {', '.join(close)}?)" if close else repr(word))
+        lost = lost or not close
+    text = f"unknown {what} {'; '.join(parts)}"
+    if lost:
+        text += f"; accepted: {', '.join(sorted(names))}"
+    return text

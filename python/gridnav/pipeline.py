@@ -176,7 +176,10 @@ class EstimatorConfig:
         allowed = {f.name for f in fields(cls)}
         unknown = sorted(str(k) for k in set(values) - allowed)
         if unknown:
-            raise ValueError(f"unknown estimator parameter(s) {unknown}; allowed: {sorted(allowed)}")
+            from .config_types import FIELD_DOCS, unknown_names_message
+            raise ValueError(unknown_names_message(unknown, [f.name for f in fields(cls)], "estimator parameter",
+                                                   {k: v[0] for k, v in FIELD_DOCS.items()})
+                             + " (gridnav params lists them)")
         return cls(**values)
 
     def to_dict(self) -> dict:

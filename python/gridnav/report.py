@@ -123,9 +123,58 @@ def _caption(rel_path: str) -> str:
     return stem.replace("_", " ").replace("-", " ")
 
 
+def _cell(value) -> str:
+    text = display_path(str(value)).replace("|", "\\|").replace("\n", " ")
+    return text if len(text) <= 300 else text[:297] + "..."
+
+
+def reader_report_rows(report: Mapping, prefix: str = "") -> list:
+    """A reader report (log.report) as (key, value) rows: nested mappings flattened to
+    "key: subkey", lists of scalars joined, longer lists of lists counted with their first
+    entries; "notes" and "warnings" left out (reports list them as hints and warnings)."""
+    rows = []
+    for key, value in report.items():
+        if not prefix and key in ("notes", "warnings"):
+            continue
+        name = f"{prefix}{key}"
+        if isinstance(value, Mapping):
+            rows += reader_report_rows(value, f"{name}: ") if value else [(name, "none")]
+        elif isinstance(value, (list, tuple)):
+            if not value:
+                rows.append((name, "none"))
+            elif all(not isinstance(v, (list, tuple, Mapping)) for v in value):
+                rows.append((name, ", ".join(str(v) for v in value)))
+            else:
+                shown = "; ".join(str(v) for v in value[:3])
+                rows.append((name, f"{len(value)}: {shown}" + ("; ..." if len(value) > 3 else "")))
+        else:
+            rows.append((name, "none" if value is None else value))
+    return rows
+
+
+def reader_report_markdown(report: Mapping) -> str:
+    """The reader report as a two-column Markdown table (:func:`reader_report_rows`)."""
+    lines = ["| reader report | value |", "|---|---|"]
+    lines += [f"| {_cell(k)} | {_cell(v)} |" for k, v in reader_report_rows(report)]
+    return "\n".join(lines) + "\n"
+
+
+def run_notes_markdown(run_notes: Mapping) -> list:
+    """Lines of "## Hints and notes": per run, its hints (what to pass or check) and notes."""
+    parts = ["## Hints and notes", ""]
+    for name, items in run_notes.items():
+        hints, notes = items.get("hints", ()), items.get("notes", ())
+        if not hints and not notes:
+            continue
+        parts += [f"### {name}", ""] + [f"- hint: {h}" for h in map(str, hints)]
+        parts += [f"- {n}" for n in map(str, notes)] + [""]
+    return parts
+
+
 def write_report(out_dir, doc: Mapping, artefacts: Sequence = (), notes: Sequence[str] = (),
                  *, title: str = "gridnav estimator comparison", warnings: Sequence[str] = (),
-                 failures: Sequence = ()) -> str:
+                 failures: Sequence = (), run_notes: Optional[Mapping] = None,
+                 reader_reports: Optional[Mapping] = None) -> str:
     """Write `out_dir`/report.md and return its path (str). Creates `out_dir`.
 
     Contents: title; "Warnings" (one bullet per warning: results that may be wrong, such as a
@@ -136,7 +185,9 @@ def write_report(out_dir, doc: Mapping, artefacts: Sequence = (), notes: Sequenc
     paths relative to `out_dir` (absolute paths are converted; a relative path is taken as
     relative to `out_dir` if it exists there, else as relative to the current directory if it
     exists there, else kept as given);
-    "Notes": one bullet per note.
+    "Notes": one bullet per note.  With ``run_notes`` ({run: {"hints": [...], "notes": [...]}}),
+    "Hints and notes" right after the warnings and failures, grouped by run; with
+    ``reader_reports`` ({run: log.report}), "Reader report" at the end, a table per run.
     """
     out_dir = os.fspath(out_dir)
     os.makedirs(out_dir, exist_ok=True)
@@ -146,6 +197,8 @@ def write_report(out_dir, doc: Mapping, artefacts: Sequence = (), notes: Sequenc
     if failures:
         parts += ["## Failed inputs", "", "No result was written for these:", ""]
         parts += [f"- `{source}`: {reason}" for source, reason in failures] + [""]
+    if run_notes:
+        parts += run_notes_markdown(run_notes)
     parts += ["## Metrics", "", metrics_markdown_table(doc).rstrip("\n"), "",
              "RMSE, max and final are position errors against the reference: a trajectory (the truth) "
              "interpolated to the estimate times, or, without one, the position fixes withheld with "
@@ -172,5 +225,10 @@ def write_report(out_dir, doc: Mapping, artefacts: Sequence = (), notes: Sequenc
         parts += ["## Notes", ""]
         parts += [f"- {note}" for note in notes]
         parts.append("")
+    if reader_reports:
+        parts += ["## Reader report", ""]
+        for name, rep in reader_reports.items():
+            parts += ([f"### {name}", ""] if len(reader_reports) > 1 else [])
+            parts += [reader_report_markdown(rep).rstrip("\n"), ""]
     path = os.path.join(out_dir, "report.md")
     return write_text(path, display_path("\n".join(parts).rstrip("\n") + "\n"))

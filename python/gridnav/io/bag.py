@@ -375,8 +375,10 @@ def bag_info(path) -> dict:
         command += f" --fix-topic {q(topic)}"
     navsat = [t for t in fix_topics if types[t] == rosmsg.NAVSATFIX]
     mixed = bool(navsat) and len(navsat) < len(fix_topics)
-    if mixed:  # NavSatFix and pose fixes: only the world frame's origin puts both in one frame
-        command += " --datum LAT,LON"
+    datum = first_navsat_datum(path, navsat) if navsat else None
+    if datum is not None:  # what replay takes without --datum, written out: the same frame every time
+        datum = (round(datum[0], 10), round(datum[1], 10), round(datum[2], 3))  # 0.01 mm, 1 mm
+        command += " --datum " + ",".join(repr(float(v)) for v in datum)
     if depth_topic:
         command += f" --depth-topic {q(depth_topic)}"
     notes = list(chosen["notes"])
@@ -384,20 +386,53 @@ def bag_info(path) -> dict:
         notes.append(f"suggested fix topics (by type): {', '.join(fix_topics)}; check that they are "
                      "measurements (USBL, GPS), not estimates; PoseStamped / PointStamped fixes get "
                      f"--fix-std (default {DEFAULT_FIX_STD:g} m)")
+    if navsat and datum is None:
+        notes.append(f"no NavSatFix message on {', '.join(navsat)} has a fix (status NO_FIX or no messages): "
+                     "no datum suggested")
+    elif datum is not None:
+        notes.append(f"--datum {datum[0]!r},{datum[1]!r},{datum[2]!r} (lat deg, lon deg, alt m) is the first "
+                     f"valid NavSatFix on {', '.join(navsat)}, which replay takes as the ENU origin without --datum")
     if mixed:
         notes.append(f"fixes from NavSatFix ({', '.join(navsat)}) and from poses "
-                     f"({', '.join(t for t in fix_topics if t not in navsat)}): replace LAT,LON in the suggested "
-                     "command by the geodetic origin of the poses' world frame (for a bag from `gridnav simulate`, "
-                     "the scenario's datum_lat_deg, datum_lon_deg), else the two kinds disagree")
+                     f"({', '.join(t for t in fix_topics if t not in navsat)}): if you know the geodetic origin "
+                     "of the poses' world frame (for a bag from `gridnav simulate`, the scenario's datum_lat_deg, "
+                     "datum_lon_deg), give it as --datum instead, else the two kinds may disagree")
     if len(depth_cands) > 1:
         notes.append(f"several depth candidates, none suggested: {', '.join(depth_cands)}")
     return {"path": str(path), "start_s": start, "end_s": end,
             "duration_s": (end - start) if n else 0.0, "message_count": n, "topics": topics,
             "dvl_topic": chosen["dvl"], "imu_topic": chosen["imu"],
             "truth_topic": chosen["truth"], "fix_topics": fix_topics, "depth_topic": depth_topic,
+            "datum": list(datum) if datum is not None else None,
             "notes": list(bag.notes) + notes, "problems": problems, "format": bag.format,
             "storage": bag.storage, "suggested_command": command}
 
+
+
+def first_navsat_datum(path, topics: Sequence[str]) -> Optional[Tuple[float, float, float]]:
+    """(lat deg, lon deg, alt m) of the first NavSatFix with a fix (by header stamp, a zero stamp
+    read as its receive time) over ``topics``: the datum read_bag takes without one; None if
+    there is none."""
+    best = None
+    with open_bag(path) as bag:
+        reader = bag.reader
+        connections = [c for t in topics for c in reader.topics[t].connections]
+        store = bag.typestore(connections)
+        try:
+            for conn, receive_ns, data in reader.messages(connections=connections):
+                msg = bag.deserialize(store, data, conn.msgtype)
+                fields = rosmsg.fix_fields(msg, conn.msgtype)
+                if fields["latlonalt"] is None or not _navsat_has_fix(fields):
+                    continue
+                lla = [float(v) for v in fields["latlonalt"]]
+                if not all(math.isfinite(v) for v in lla):
+                    continue
+                stamp = rosmsg.stamp_to_ns(msg.header.stamp) or receive_ns
+                if best is None or stamp < best[0]:
+                    best = (stamp, tuple(lla))
+        except Exception as err:  # rosbags raises ReaderError, struct.error ...
+            raise LogReadError(f"{path}: reading the NavSatFix topics failed ({type(err).__name__}: {err})") from err
+    return best[1] if best else None
 
 
 def check_fix_std(fix_std: float) -> float:

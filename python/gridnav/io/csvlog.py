@@ -528,6 +528,37 @@ class _Table:
         return out
 
 
+def matching_presets(path) -> List[str]:
+    """The shipped presets that can read the CSV log at ``path`` (a DVL or heading file, or a folder
+    of runs): its file name ends in the preset's DVL or heading suffix (in a folder: some file's
+    does) and that file's header has every column the preset reads from it."""
+    path = Path(path)
+    out = []
+    for name in available_presets():
+        try:
+            m = load_mapping(name)
+        except ValueError:
+            continue
+        candidates = sorted(path.iterdir()) if path.is_dir() else [path]
+        for file in candidates:
+            if not file.is_file():
+                continue
+            role = ("DVL" if file.name.endswith(m.dvl_suffix) else
+                    "heading" if file.name.endswith(m.heading_suffix) else None)
+            if role is None:
+                continue
+            try:
+                with open(file, newline="", encoding="utf-8-sig") as fh:
+                    header = [c.strip() for c in next(csv.reader(fh), [])]
+            except (OSError, UnicodeDecodeError, csv.Error):
+                continue
+            needed = m.dvl_columns() if role == "DVL" else m.heading_columns()
+            if needed and all(c in header for c in needed):
+                out.append(name)
+                break
+    return out
+
+
 def _preset_hint(header: Sequence[str], role: str) -> str:
     matches = []
     for name in available_presets():
@@ -766,5 +797,5 @@ def mapping_to_toml(mapping: CsvMapping) -> str:
     return dumps_toml(top)
 
 
-__all__ = ["CsvMapping", "available_presets", "load_mapping", "mapping_overrides",
+__all__ = ["CsvMapping", "available_presets", "load_mapping", "matching_presets", "mapping_overrides",
            "mapping_to_toml", "read_csv_log"]

@@ -159,7 +159,11 @@ def apply_overrides(scenario: Scenario, overrides: Dict[str, Any]) -> Scenario:
                              f"({', '.join(_scalar_fields(Scenario))}) or "
                              f"'<section>.<key>' with section in {', '.join(P.SECTIONS)}")
         if name not in allowed:
-            raise ValueError(f"unknown override key {key!r}; allowed keys"
+            from ..config_types import suggest_names
+            close = suggest_names(name, allowed)
+            hint = (f" (did you mean {', '.join((parts[0] + '.' if len(parts) == 2 else '') + c for c in close)}?)"
+                    if close else "")
+            raise ValueError(f"unknown override key {key!r}{hint}; allowed keys"
                              f"{' in [' + parts[0] + ']' if len(parts) == 2 else ''}: "
                              f"{', '.join(allowed)}")
         setattr(target, name, coerce_value(key, value, allowed[name].metadata["kind"],

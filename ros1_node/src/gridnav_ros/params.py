@@ -313,7 +313,10 @@ class NodeSettings:
         accepted = sorted(NODE_PARAMETERS) + [f"{s}/..." for s in SECTIONS]
         unknown = sorted(set(params) - set(NODE_PARAMETERS) - set(SECTIONS))
         if unknown:
-            raise ValueError(f"unknown parameter(s) {['~' + u for u in unknown]}; accepted: "
+            from gridnav.config_types import suggest_names
+            hints = [f" (~{u}: did you mean {', '.join('~' + c for c in close)}?)"
+                     for u in unknown for close in [suggest_names(u, accepted)] if close]
+            raise ValueError(f"unknown parameter(s) {['~' + u for u in unknown]}{''.join(hints)}; accepted: "
                              f"{', '.join('~' + a for a in accepted)}")
         values = {name: _check_type(name, params[name], kind)
                   for name, (_, kind) in NODE_PARAMETERS.items() if name in params}
@@ -349,8 +352,13 @@ class NodeSettings:
                              f"got {section!r}")
         unknown = sorted(set(section) - set(_ESTIMATOR_FIELDS))
         if unknown:
-            raise ValueError(f"unknown parameter(s) {['~estimator/' + u for u in unknown]}; "
-                             f"accepted: {', '.join('~estimator/' + f for f in _ESTIMATOR_FIELDS)}")
+            from gridnav.config_types import FIELD_DOCS, suggest_names
+            docs = {k: v[0] for k, v in FIELD_DOCS.items()}
+            hints = [f" (~estimator/{u}: did you mean {', '.join(close)}?)"
+                     for u in unknown for close in [suggest_names(u, _ESTIMATOR_FIELDS, docs)] if close]
+            raise ValueError(f"unknown parameter(s) {['~estimator/' + u for u in unknown]}{''.join(hints)}; "
+                             f"accepted: {', '.join('~estimator/' + f for f in _ESTIMATOR_FIELDS)} "
+                             "(gridnav params describes them)")
         values = {key: _estimator_value(key, value) for key, value in section.items()}
         try:
             return EstimatorConfig.from_dict(values)
