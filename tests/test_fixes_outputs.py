@@ -242,7 +242,7 @@ def test_replay_bag_with_fix_topics_evaluates_against_withheld_fixes(survey, sur
     rows = list(csv.DictReader(open(out / "fixes.csv")))
     assert len(rows) == sum(reader["fixes_per_topic"].values())
     assert {r["source"] for r in rows} == {"/usbl/pose", "/gps/fix"}
-    assert "reference of the metrics: withheld fixes" in capsys.readouterr().out
+    assert "reference of the metrics: withheld fixes" in capsys.readouterr().err  # notes: stderr
     traj = np.genfromtxt(out / "trajectory.csv", delimiter=",", names=True)
     assert np.nanmin(traj["z"]) < -5.0  # depth from the pressure topic
 

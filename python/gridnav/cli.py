@@ -881,7 +881,7 @@ def parameter_table() -> List[dict]:
     rows = []
     for f in fields(EstimatorConfig):
         kind, accepted = FIELD_TYPES[f.name]
-        meaning, unit = FIELD_DOCS[f.name]
+        meaning, unit = FIELD_DOCS.get(f.name, ("", ""))  # tests/test_user_cli.py: every field has one
         rows.append({"name": f.name, "default": defaults[f.name], "unit": unit, "meaning": meaning,
                      "accepted": ("one of " + ", ".join(accepted)) if kind == "choice" else accepted})
     return rows

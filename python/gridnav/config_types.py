@@ -170,6 +170,9 @@ FIELD_DOCS = {
                            "m^2/s"),
     "fix_delay_window_s": ("history kept so that a late fix is applied at its measurement time", "s"),
     "default_depth_std": ("depth std where the message has none", "m"),
+    "depth_rejection_threshold": ("depth innovation gate; a sample outside is not used and counted", "std devs"),
+    "depth_recovery_count": ("successive gated depth samples that agree with each other and reset z to the "
+                             "sensor (0: never)", "samples"),
     "fusion": ("run the grid-Kalman fusion (heading offset and DVL scale from the fixes)", ""),
     "heading_offset_std": ("fusion: prior std of the heading offset (30 deg)", "rad"),
     "heading_offset_random_walk": ("fusion: heading offset drift (0.1 deg per sqrt(s))", "rad/sqrt(s)"),

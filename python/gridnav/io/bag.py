@@ -308,7 +308,7 @@ def resolve_topics(types: Dict[str, str], dvl_topic: Optional[str] = None,
             if DEFAULT_TRUTH_TOPIC in cands:
                 chosen["truth"] = DEFAULT_TRUTH_TOPIC
             elif cands:
-                notes.append("no reference read; candidate reference topics (pass truth_topic "
+                notes.append("no reference read; candidate reference topics (pass truth_topic / --truth-topic "
                              f"to use one): {', '.join(sorted(cands))}")
     taken.add(chosen["truth"])
     fix_cands = sorted(t for t, ty in types.items() if ty in FIX_CANDIDATE_TYPES and t not in taken)
