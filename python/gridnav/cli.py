@@ -3,6 +3,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import sys
 from pathlib import Path
 from typing import List, Optional
@@ -96,13 +97,31 @@ def _print_table(doc: dict) -> None:
     print(metrics_markdown_table(doc))
 
 
-def _output_folder(args) -> Path:
-    """-o/--output, checked before any work: named, and a folder gridnav may (re)build."""
-    from .outputs import OutputError, check_output_folder
+def _inputs(args, *names: str) -> List[str]:
+    """The paths the command reads (its arguments ``names`` and any --csv-mapping file) that
+    exist: the output folder must neither hold them nor lie inside them."""
+    items = []
+    for name in names + ("csv_mapping",):
+        value = getattr(args, name, None)
+        for item in value if isinstance(value, (list, tuple)) else [value]:
+            if item and os.path.lexists(item):
+                items.append(item)
+    return items
+
+
+def _output_folder(args, inputs=()) -> Path:
+    """-o/--output, checked before any work: named, outside every input, and a folder gridnav
+    may (re)build (gridnav.outputs.check_output_folder)."""
+    from .outputs import OutputError, check_output_folder, legacy_output
     try:
-        return check_output_folder(args.output)
+        out = check_output_folder(args.output, inputs)
     except OutputError as err:
         raise OutputError(f"-o/--output: {err}") from None
+    if legacy_output(out):
+        from .outputs import display_path
+        _warn(args.command, f"{display_path(out)} is the output of an older gridnav (no manifest, "
+                            "only gridnav's files): it is replaced as a whole")
+    return out
 
 
 def cmd_demo(args) -> int:
@@ -116,7 +135,7 @@ def cmd_demo(args) -> int:
 
 def cmd_simulate(args) -> int:
     from .experiment import run_scenario
-    _output_folder(args)
+    _output_folder(args, _inputs(args, "scenario"))
     if args.bag is not None and not args.bag.strip():
         raise ValueError("--bag must name a file (got an empty string)")
     overrides = _parse_sets(args.set, "--set")
@@ -224,11 +243,18 @@ def _load(args, path: Path, config, frames, mapping, fix_options=None):
     fix_options = {k: v for k, v in (fix_options or {}).items() if k != "fix_period"}
     if is_bag(path):  # ROS 1 or ROS 2
         return load_log(path, dvl_topic=args.dvl_topic, imu_topic=args.imu_topic, truth_topic=args.truth_topic,
-                        frames=frames, use_receive_time=args.receive_time,
+                        frames=frames, use_receive_time=args.receive_time, dvl_frame_id=args.dvl_frame_id,
+                        imu_frame_id=args.imu_frame_id,
                         dvl_default_std=config.default_dvl_std,
                         progress=bag_progress(ProgressBar(f"read {path.name}", not args.quiet)), **fix_options)
     if args.receive_time:
         raise ValueError("--receive-time applies to bags only; CSV logs carry one time column per file")
+    frame_options = [o for o, v in (("--dvl-frame-id", args.dvl_frame_id), ("--imu-frame-id", args.imu_frame_id))
+                     if v is not None]
+    if frame_options:
+        raise ValueError(f"{', '.join(frame_options)} appl{'ies' if len(frame_options) == 1 else 'y'} to bags only "
+                         "(a CSV file names its rows' sensor in a column: set source_column and source in the "
+                         "mapping's [dvl] / [heading] section)")
     given = [option for key, option in _BAG_ONLY.items() if key in fix_options]
     if given:
         raise ValueError(f"{', '.join(given)} appl{'ies' if len(given) == 1 else 'y'} to bags only; a CSV log's "
@@ -240,9 +266,19 @@ def _load(args, path: Path, config, frames, mapping, fix_options=None):
     return load_log(path, **options)
 
 
+def _check_dvl_speeds(log, config) -> None:
+    """Too many DVL samples over max_speed_mps: ValueError (most of them) or a reader warning."""
+    from .io.velocity_units import speed_limit_findings
+    error, warnings = speed_limit_findings(log.dvl.v_body, log.dvl.valid, config.max_speed_mps, log.name)
+    if error is not None:
+        raise ValueError(error)
+    log.report.setdefault("warnings", []).extend(warnings)
+
+
 #: replay's reader options (argparse destinations): how a log is read.  fix_period is applied when
 #: the estimators run (gridnav.experiment.evaluate), not by the reader.
-READER_KEYS = ("dvl_topic", "imu_topic", "truth_topic", "world", "body", "dvl_mounting", "imu_mounting",
+READER_KEYS = ("dvl_topic", "imu_topic", "truth_topic", "dvl_frame_id", "imu_frame_id", "world", "body",
+               "dvl_mounting", "imu_mounting",
                "receive_time", "csv_mapping", "run", "fix_topic", "fix_std", "datum", "depth_topic",
                "water_density", "atmospheric_pressure", "fix_period")
 
@@ -329,7 +365,8 @@ def cmd_replay(args) -> int:
     from .outputs import display_path, staged_folder, write_json
     from .progress import ProgressBar
     # Everything the command line says is checked before any log is read.
-    out = _output_folder(args)
+    inputs = _inputs(args, "logs")
+    out = _output_folder(args, inputs)
     config = _estimator_config(args)
     fix_options = _fix_options(args)
     mapping = _csv_mapping(args)
@@ -353,7 +390,7 @@ def cmd_replay(args) -> int:
 
     doc, files, warnings, run_notes, reader_reports = {}, [], [], {}, {}
     try:
-        with staged_folder(out) as stage:
+        with staged_folder(out, inputs) as stage:
             stop = False
             for record in records:
                 if stop:
@@ -362,6 +399,7 @@ def cmd_replay(args) -> int:
                 try:
                     log, _ = read_log(args, record.path, config, frames, mapping, fix_options, cache)
                     log.name = record.name
+                    _check_dvl_speeds(log, config)
                     record.warnings = [str(w) for w in log.report.get("warnings", [])]
                     for w in record.warnings:
                         _warn("replay", f"{record.input}: {w}")
@@ -555,10 +593,22 @@ def _sweep_inputs(args):
     return specs, per_log, grid, fixed
 
 
+def _sweep_output_outside_inputs(args, specs) -> None:
+    """A sweep or tune folder must neither hold nor lie inside the logs, sweep file or scenario
+    files it reads (gridnav.outputs.check_inputs_outside), checked before any task runs."""
+    from .outputs import OutputError, check_inputs_outside
+    inputs = [s.path for s in specs if getattr(s, "path", None)] + _inputs(args, "logs", "config", "scenario")
+    try:
+        check_inputs_outside(args.output, inputs)
+    except OutputError as err:
+        raise OutputError(f"-o/--output: {err}") from None
+
+
 def cmd_sweep(args) -> int:
     from . import sweep
     from .outputs import display_path
     specs, per_log, grid, fixed = _sweep_inputs(args)
+    _sweep_output_outside_inputs(args, specs)
     if args.heatmap:
         pair = [p.strip() for p in args.heatmap.split(",")]
         if len(pair) != 2 or any(p not in grid for p in pair):
@@ -604,6 +654,7 @@ def cmd_tune(args) -> int:
     from . import sweep, tune
     from .outputs import display_path
     specs, per_log, grid, fixed = _sweep_inputs(args)
+    _sweep_output_outside_inputs(args, specs)
     if grid:
         raise ValueError("tune searches --range NAME=LO:HI; a [grid] belongs to gridnav sweep")
     if args.estimator not in sweep.ESTIMATORS:
@@ -656,6 +707,11 @@ def cmd_ratemap(args) -> int:
     from .analysis.cellmaps import analyse_cells, write_cell_maps, write_module_cell_maps
     from .experiment import evaluate
     from .progress import ProgressBar
+    from .analysis.ratemap import check_bin_size
+    from .outputs import staged_folder
+    out = _output_folder(args, _inputs(args, "source"))
+    if not (math.isfinite(args.bin_size) and args.bin_size > 0):
+        raise ValueError(f"--bin-size must be a finite number of metres > 0, got {args.bin_size!r}")
     config = _estimator_config(args)
     if args.cells is not None and args.n_cells is not None:
         raise ValueError("give either --cells or --n-cells, not both")
@@ -711,6 +767,9 @@ def cmd_ratemap(args) -> int:
         else:
             xy = np.column_stack([np.interp(record.t, log.truth.t, log.truth.xy[:, 0]),
                                   np.interp(record.t, log.truth.t, log.truth.xy[:, 1])])
+        if len(xy):  # the grid of bins is bounded before it is built (rate_map checks it too)
+            span = np.ptp(np.asarray(xy, dtype=float), axis=0)
+            check_bin_size(args.bin_size, float(span[0]), float(span[1]), name="--bin-size")
         results.append(analyse_cells(xy, record, bin_size=args.bin_size, smoothing=args.smoothing,
                                      min_occupancy=args.min_occupancy))
     record, result = records[0], results[0]
@@ -736,16 +795,16 @@ def cmd_ratemap(args) -> int:
                                   "spacing_m_in_grid_estimate_frame": record.gamma,
                                   "orientation_rad": (-beta) % (math.pi / 3),
                                   "note": "fields form a hexagonal lattice oriented at -beta (mod 60 deg)"}
-    out = Path(args.output)
     title = (f"{log.name}: {args.positions} positions, bins {result.maps.bin_size:g} m, "
              f"smoothing {result.maps.smoothing:g} m")
     predicted = own_positions and not args.no_predicted
-    if several:
-        doc, files = write_module_cell_maps(out, list(zip(results, records)), nx=cfg.nx, title=title, info=info,
-                                            predicted=predicted, own_positions=own_positions)
-    else:
-        doc, files = write_cell_maps(out, result, record, nx=cfg.nx, title=title, info=info, predicted=predicted,
-                                     own_positions=own_positions)
+    with staged_folder(out, _inputs(args, "source")) as stage:  # swapped in as a whole when written
+        if several:
+            doc, files = write_module_cell_maps(stage, list(zip(results, records)), nx=cfg.nx, title=title,
+                                                info=info, predicted=predicted, own_positions=own_positions)
+        else:
+            doc, files = write_cell_maps(stage, result, record, nx=cfg.nx, title=title, info=info,
+                                         predicted=predicted, own_positions=own_positions)
 
     def f(v, width, digits):
         return f"{'n/a':>{width}}" if v is None else f"{v:{width}.{digits}f}"
@@ -855,8 +914,9 @@ def cmd_info(args) -> int:
 def cmd_compare(args) -> int:
     from .compare import compare_runs
     from .outputs import display_path
-    out = _output_folder(args) if args.output is not None else None
-    result = compare_runs(args.runs, out, estimator=args.estimator)
+    inputs = _inputs(args, "runs")
+    out = _output_folder(args, inputs) if args.output is not None else None
+    result = compare_runs(args.runs, out, estimator=args.estimator, inputs=inputs)
     print(result["markdown"])
     if out is not None:
         print(f"\nwrote {display_path(out)}/compare.md, compare.json, trajectories.png")
@@ -934,6 +994,10 @@ def reader_options(p) -> None:
     p.add_argument("--dvl-topic", default=None, help=DVL_TOPIC_HELP)
     p.add_argument("--imu-topic", default=None, help=IMU_TOPIC_HELP)
     p.add_argument("--truth-topic", default=None, help='reference topic ("" for none)')
+    p.add_argument("--dvl-frame-id", default=None, metavar="ID",
+                   help="bags: read only the DVL messages with this header.frame_id (two DVLs on one topic)")
+    p.add_argument("--imu-frame-id", default=None, metavar="ID",
+                   help="bags: read only the IMU messages with this header.frame_id (two IMUs on one topic)")
     p.add_argument("--world", choices=["enu", "ned"], default=None,
                    help="world frame of IMU orientations (bags: default enu; CSV: overrides the mapping)")
     p.add_argument("--body", choices=["flu", "frd"], default=None,
@@ -1108,6 +1172,10 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--dvl-topic", default=None, help=DVL_TOPIC_HELP)
     p.add_argument("--imu-topic", default=None, help=IMU_TOPIC_HELP)
     p.add_argument("--truth-topic", default=None, help='reference topic ("" for none)')
+    p.add_argument("--dvl-frame-id", default=None, metavar="ID",
+                   help="bags: read only the DVL messages with this header.frame_id (two DVLs on one topic)")
+    p.add_argument("--imu-frame-id", default=None, metavar="ID",
+                   help="bags: read only the IMU messages with this header.frame_id (two IMUs on one topic)")
     p.add_argument("--world", choices=["enu", "ned"], default=None,
                    help="world frame of IMU orientations (bags: default enu; CSV: overrides the mapping)")
     p.add_argument("--body", choices=["flu", "frd"], default=None,

@@ -225,9 +225,10 @@ def plot_overlay(path, runs: Sequence[RunFolder], estimator: str = "grid") -> st
     return _save(fig, path)
 
 
-def compare_runs(paths: Sequence, out=None, estimator: str = "grid") -> dict:
+def compare_runs(paths: Sequence, out=None, estimator: str = "grid", inputs: Sequence = ()) -> dict:
     """Compare the runs of ``paths``; with ``out``, write compare.md, compare.json and
-    trajectories.png there.  Returns {"runs", "markdown", "files"}."""
+    trajectories.png there (built as a whole, gridnav.outputs.staged_folder; never inside or
+    holding the run folders ``inputs``).  Returns {"runs", "markdown", "files"}."""
     if estimator not in TRAJECTORY_COLUMNS:
         raise ValueError(f"--estimator must be one of {', '.join(TRAJECTORY_COLUMNS)}, got {estimator!r}")
     runs = find_runs(paths)
@@ -235,7 +236,7 @@ def compare_runs(paths: Sequence, out=None, estimator: str = "grid") -> dict:
     text = markdown(runs)
     if out is not None:
         from .outputs import staged_folder, write_json, write_text
-        with staged_folder(out) as stage:
+        with staged_folder(out, list(inputs) or list(paths)) as stage:
             files.append(plot_overlay(stage / "trajectories.png", runs, estimator))
             text = markdown(runs, "trajectories.png")
             files.append(write_text(stage / "compare.md", text + "\n"))

@@ -96,9 +96,13 @@ class SensorMonitor:
         self.first_receive: Optional[float] = None
         self.last_receive: Optional[float] = None
         self.last_stamp: Optional[float] = None
+        self.frame_ids: Dict[str, int] = {}  # header.frame_id -> messages (DVL and IMU)
 
-    def received(self, now: float, stamp: float) -> None:
+    def received(self, now: float, stamp: float, frame_id: Optional[str] = None) -> None:
         self.count += 1
+        if frame_id is not None:
+            frame_id = frame_id.lstrip("/")
+            self.frame_ids[frame_id] = self.frame_ids.get(frame_id, 0) + 1
         if self.first_receive is None:
             self.first_receive = now
         self.last_receive = now
@@ -116,6 +120,11 @@ class SensorMonitor:
         age = now - self.last_receive
         if age > self.timeout:
             return WARN, f"stalled: last message on {self.topic} {age:.1f} s ago"
+        if len(self.frame_ids) > 1:  # two sensors on one topic (gridnav.io.sources): the estimate follows neither
+            found = ", ".join(f"{f!r} ({n} messages)" for f, n in
+                              sorted(self.frame_ids.items(), key=lambda item: -item[1]))
+            return WARN, (f"{len(self.frame_ids)} sources on {self.topic}, told apart by header.frame_id: {found}; "
+                          "the estimator reads one sensor per topic: publish each on its own topic")
         span = self.last_receive - self.first_receive
         rate = (self.count - 1) / span if span > 0 else float("nan")
         return OK, f"receiving ({rate:.1f} Hz)" if rate == rate else "receiving"
@@ -231,12 +240,14 @@ class GridnavNode:
         ahead = t - max(refs)
         return ahead if ahead > DVL_MAX_AHEAD_S else None
 
-    def _arrived(self, monitor: SensorMonitor, t: float, now: float, fell_back: bool) -> None:
-        """A message of monitor's topic stamped t arrived at ROS time now (lock held): a new
-        playback resets first; zero stamps are counted; the monitor notes it."""
+    def _arrived(self, monitor: SensorMonitor, t: float, now: float, fell_back: bool,
+                 frame_id: Optional[str] = None) -> None:
+        """A message of monitor's topic stamped t (with frame_id, for DVL and IMU) arrived at ROS
+        time now (lock held): a new playback resets first; zero stamps are counted; the monitor
+        notes it."""
         self._reset_on_new_playback(monitor, t, now)
         self.counters["zero_stamps"] += int(fell_back)
-        monitor.received(now, t)
+        monitor.received(now, t, frame_id)
 
     def _decode_any(self, raw: rospy.AnyMsg, topic: str, role: str, accepted,
                     wrong_type_counter: str = "input_wrong_type") -> "tuple":
@@ -387,7 +398,7 @@ class GridnavNode:
                                     f"{ahead:.3g} s ahead of the IMU stamps and the ROS time (more than "
                                     f"{DVL_MAX_AHEAD_S:g} s), refused: it would wait for a heading for good")
                 return
-            self._arrived(self.dvl_monitor, t, now_s, fell_back)
+            self._arrived(self.dvl_monitor, t, now_s, fell_back, msg.header.frame_id)
             self.estimator.add_dvl(sample)
             self._publish(self.estimator.poll(), now_s)
 
@@ -402,7 +413,7 @@ class GridnavNode:
                                 f"cannot convert an Imu message on {self.settings.imu_topic}: {err}")
             return
         with self._lock:
-            self._arrived(self.imu_monitor, t, now_s, fell_back)
+            self._arrived(self.imu_monitor, t, now_s, fell_back, msg.header.frame_id)
             if sample is None:
                 self.counters["imu_no_orientation"] += 1
                 self._log_throttled("imu_orientation", rospy.logwarn,
@@ -588,6 +599,8 @@ class GridnavNode:
         stat.add("messages", count)
         stat.add("last_stamp_s", last_stamp if last_stamp is not None else "none")
         stat.add("timeout_s", monitor.timeout)
+        if role in ("DVL", "IMU"):
+            stat.add("frame_ids", ", ".join(sorted(monitor.frame_ids)) or "none yet")
         if role == "DVL":
             stat.add("type", self._dvl_type_seen or "auto (nothing received yet)")
             stat.add("invalid_samples", stats["dvl_invalid"])
