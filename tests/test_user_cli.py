@@ -234,3 +234,5 @@ def test_compare_two_runs(survey, tmp_path, capsys):
     assert "| alpha | 1 | 0.8 |" in capsys.readouterr().out
     assert cli.main(["compare", str(one)]) == 2
     assert "at least two runs" in capsys.readouterr().err
+    assert cli.main(["compare", str(one), str(two), "-o", str(one / "cmp")]) == 2  # never inside a run
+    assert "-o/--output" in capsys.readouterr().err and not (one / "cmp").exists()
