@@ -80,7 +80,7 @@ def test_params_lists_every_parameter_with_default_unit_meaning_and_range(capsys
     assert gate["accepted"] == "a number > 0 (standard deviations)" and gate["unit"] == "std devs"
     assert cli.main(["params", "sigma", "metric"]) == 0
     out = capsys.readouterr().out
-    assert out.splitlines()[0] == "sigma = 0.24 sheet units"
+    assert out.splitlines()[0] == "sigma = 0.24 [sheet units]"
     assert "accepted: a number in (0, 2] (sheet units)" in out and "accepted: one of exact, guanella7" in out
 
 

@@ -961,7 +961,7 @@ def cmd_params(args) -> int:
         print(json.dumps(rows, indent=2, default=list))
         return 0
     for r in rows:
-        unit = f" {r['unit']}" if r["unit"] else ""
+        unit = f" [{r['unit']}]" if r["unit"] else ""
         print(f"{r['name']} = {_default_text(r['default'])}{unit}")
         print(f"    {r['meaning']}")
         print(f"    accepted: {r['accepted']}")
