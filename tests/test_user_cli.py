@@ -232,6 +232,14 @@ def test_compare_two_runs(survey, tmp_path, capsys):
     # without -o: the tables only; one run is not a comparison
     assert cli.main(["compare", str(one), str(two)]) == 0
     assert "| alpha | 1 | 0.8 |" in capsys.readouterr().out
+    # simulate records its parameters too
+    s1, s2 = tmp_path / "s1", tmp_path / "s2"
+    assert cli.main(["simulate", "circle", "--duration", "20", "-o", str(s1)] + FAST) == 0
+    assert cli.main(["simulate", "circle", "--duration", "20", "-o", str(s2), "--param", "sigma=0.22"] + FAST) == 0
+    capsys.readouterr()
+    assert cli.main(["compare", str(s1), str(s2)]) == 0
+    printed = capsys.readouterr().out
+    assert "| sigma | 0.24 | 0.22 |" in printed and "not recorded" not in printed
     assert cli.main(["compare", str(one)]) == 2
     assert "at least two runs" in capsys.readouterr().err
     assert cli.main(["compare", str(one), str(two), "-o", str(one / "cmp")]) == 2  # never inside a run

@@ -2,9 +2,9 @@
 
 A run folder is what ``gridnav replay`` (one log) or ``gridnav simulate`` writes, or one run's
 sub-folder of a multi-log replay: trajectory.csv, with its metrics in metrics.json (its own, or
-its parent's entry of the run's name) and its configuration in summary.json (replay; simulate
-writes none: its parameters are "not recorded").  A multi-log replay folder (runs.json) stands for
-all its runs.
+its parent's entry of the run's name) and its configuration in summary.json (a folder without
+one, from an older gridnav: its parameters are "not recorded").  A multi-log replay folder
+(runs.json) stands for all its runs.
 
 :func:`compare_runs` gives the metrics of every run side by side (rows estimator x metric,
 a column per run), the estimator parameters that differ between the runs (summary.json's

@@ -35,7 +35,7 @@ from . import fixes as gf
 from . import metrics as gm
 from . import plots, report
 from .data import PositionFixes, SensorLog
-from .outputs import atomic_path, staged_folder
+from .outputs import atomic_path, staged_folder, write_json
 from .pipeline import EstimatorConfig, RunResult, run_log
 
 __all__ = ["RunOutput", "evaluate", "write_run_artefacts", "run_scenario", "demo", "DEMO_SCENARIOS",
@@ -367,6 +367,12 @@ def run_scenario(name_or_path: str, out_dir, seed: Optional[int] = None, overrid
             if fixes_csv:
                 files.append(fixes_csv)
             files.append(report.write_report(stage, doc, files, run.notes, title=f"gridnav: {run.name}"))
+            # what was simulated and with which estimator parameters (gridnav compare reads config)
+            files.append(write_json(stage / "summary.json",
+                                    {"scenario": str(name_or_path), "run_name": run.name, "seed": seed,
+                                     "overrides": dict(overrides or {}), "reader": log.report,
+                                     "config": run.config.to_dict() if run.config is not None else None},
+                                    default=str))
     run.artefacts = [_moved(f, stage, out_dir) for f in files]
     return run
 
