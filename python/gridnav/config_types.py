@@ -178,8 +178,16 @@ FIELD_DOCS = {
     "depth_recovery_count": ("successive gated depth samples that agree with each other and reset z to the "
                              "sensor (0: never)", "samples"),
     "fusion": ("run the grid-Kalman fusion (heading offset and DVL scale from the fixes)", ""),
-    "heading_offset_std": ("fusion: prior std of the heading offset (30 deg)", "rad"),
-    "heading_offset_random_walk": ("fusion: heading offset drift (0.1 deg per sqrt(s))", "rad/sqrt(s)"),
+    "heading_offset_std": ("fusion: prior std of the heading offset with align false (30 deg)", "rad"),
+    "heading_offset_random_walk": ("fusion: heading offset drift, the floor of its adaptation (0.1 deg per "
+                                   "sqrt(s))", "rad/sqrt(s)"),
+    "heading_offset_random_walk_max": ("fusion: the most the heading offset's random walk is raised to by "
+                                       "covariance matching on the innovations (a wandering compass; equal to "
+                                       "heading_offset_random_walk: not adapted) (3 deg)", "rad/sqrt(s)"),
+    "align": ("fusion: start without a heading prior; fixes correct the position only until the dead-reckoned "
+              "track fitted to them gives the heading offset within align_heading_std", ""),
+    "align_heading_std": ("fusion: heading std the alignment must reach before it is used (5 deg)", "rad"),
+    "align_scale": ("fusion: the alignment also fits the DVL scale", ""),
     "dvl_scale_random_walk": ("fusion: DVL scale drift; its prior std is dvl_scale_std", "1/sqrt(s)"),
     "record_cells": ("flat cell indices (iy * nx + ix; module m: m nx ny + j) whose activity every "
                      "output carries", ""),
