@@ -15,9 +15,17 @@ Document shape built by :func:`metrics_document` (and written by :func:`write_me
     {"<scenario>": {"grid": M, "ekf": M, "dead_reckoning": M, ["fusion": M,]
                     "grid_vs_dead_reckoning_pct": x}}
 
-with ``M = {"rmse_m", "max_error_m", "final_error_m", "drift_pct", "distance_m"}`` when the
-scenario has a reference, and ``M = {"distance_m"}`` when it has none. ``"fusion"`` (the
-grid-Kalman fusion) is there when the run fed it fixes (without any it equals the grid estimate).
+with ``M = {"rmse_m", "max_error_m", "final_error_m", "drift_pct", "distance_m",
+"median_error_m", "p95_error_m", "within_1m_pct", "within_2m_pct", "within_5m_pct"}`` when the
+scenario has a reference (the median and 95th percentile of the errors, and the percentage of
+them within 1, 2 and 5 m), and ``M = {"distance_m"}`` when it has none. With reference points
+(withheld fixes) the entry also holds ``"reference_outliers"``: how many points were flagged as
+outliers of the reference (:func:`flag_reference_outliers`); they are left out of
+``max_error_m`` (and only of it). ``"fusion"`` (the
+grid-Kalman fusion) is there when the run fed it fixes (without any it equals the grid estimate),
+``"smoothed"`` (the RTS smoother over the fusion) when the run was smoothed too.  With a
+reference and the estimators' covariances the entry also has ``"consistency": {"<estimator>":
+C}``, C = :func:`consistency` (average NEES, share inside the 95 % ellipse).
 
 References: a trajectory (the simulator's truth, a reference topic or file) is interpolated to
 the estimate times. Reference *points* (withheld position fixes, ``RunSummary.ref_points``) are
@@ -36,10 +44,24 @@ from typing import Iterable, Mapping, Optional, Union
 
 import numpy as np
 
+#: The error-distribution keys of one estimator's metrics (:func:`error_distribution`).
+DISTRIBUTION_KEYS = ("median_error_m", "p95_error_m", "within_1m_pct", "within_2m_pct", "within_5m_pct")
+#: The thresholds (m) of the within_*_pct keys.
+WITHIN_M = (1.0, 2.0, 5.0)
 #: Keys of one estimator's metrics when a reference exists, in report order.
-METRIC_KEYS = ("rmse_m", "max_error_m", "final_error_m", "drift_pct", "distance_m")
-#: Estimator keys of a scenario entry, in report order ("fusion" only where the run fed it fixes).
-ESTIMATOR_KEYS = ("grid", "ekf", "fusion", "dead_reckoning")
+METRIC_KEYS = ("rmse_m", "max_error_m", "final_error_m", "drift_pct", "distance_m") + DISTRIBUTION_KEYS
+#: Scenario-level key (reference points only): the number of flagged reference outliers.
+OUTLIERS_KEY = "reference_outliers"
+#: A reference point is an outlier when it lies more than this many of its own standard
+#: deviations from every estimate and from where its neighbours put it (flag_reference_outliers).
+OUTLIER_SIGMA = 5.0
+#: Estimator keys of a scenario entry, in report order ("fusion" only where the run fed it fixes,
+#: "smoothed" only where the run was smoothed as well).
+ESTIMATOR_KEYS = ("grid", "ekf", "fusion", "smoothed", "dead_reckoning")
+#: Key of a scenario entry holding each estimator's covariance consistency (:func:`consistency`).
+CONSISTENCY_KEY = "consistency"
+#: The 95 % quantile of the chi-square distribution with 2 degrees of freedom, -2 ln(0.05).
+CHI2_2DOF_95 = -2.0 * math.log(0.05)
 #: Scenario-level key: max grid-vs-dead-reckoning difference as % of distance travelled.
 DIVERGENCE_KEY = "grid_vs_dead_reckoning_pct"
 
@@ -231,7 +253,61 @@ def position_metrics(t_est, xy_est, t_ref, xy_ref, distance_m: Optional[float] =
         "final_error_m": final,
         "drift_pct": _percent_of(final, distance),
         "distance_m": float(distance),
+        **error_distribution(err),
     }
+
+
+def error_distribution(err) -> dict:
+    """{"median_error_m", "p95_error_m", "within_1m_pct", "within_2m_pct", "within_5m_pct"} of
+    errors (k,) m, k >= 1, finite: the median and 95th percentile (linear interpolation between
+    order statistics, NumPy's default) and the percentage of errors <= 1, 2 and 5 m."""
+    err = np.asarray(err, dtype=float)
+    if err.ndim != 1 or err.size == 0 or not np.all(np.isfinite(err)):
+        raise ValueError(f"err must be a non-empty (k,) array of finite errors [m], got shape {err.shape}")
+    out = {"median_error_m": float(np.median(err)), "p95_error_m": float(np.percentile(err, 95.0))}
+    for limit in WITHIN_M:
+        out[f"within_{limit:g}m_pct"] = 100.0 * float(np.count_nonzero(err <= limit)) / err.size
+    return out
+
+
+def flag_reference_outliers(t_ref, xy_ref, std_ref, estimates: Mapping, t_est, dr_xy,
+                            sigma: float = OUTLIER_SIGMA) -> np.ndarray:
+    """(k,) bool: reference points (withheld fixes) that are outliers of the reference.
+
+    A point i is flagged when it lies more than ``sigma * std_i`` from every estimate
+    (interpolated to its time) and its step from each neighbouring point (the previous and the
+    next, where they exist) disagrees with the dead-reckoned step over the same interval by
+    more than ``sigma * sqrt(std_i^2 + std_j^2)``: a jump no estimator follows and the vehicle
+    did not make (a USBL multipath return, a GPS fix under a bridge). A lone point (no
+    neighbour) is never flagged. Points outside the estimate span are not flagged.
+
+    t_ref (k,) s non-decreasing, xy_ref (k, 2) m, std_ref (k,) m > 0 (the points' horizontal
+    std), estimates {name: (n, 2) m} on t_est (n,) s, dr_xy (n, 2) m.
+    """
+    t_ref = np.asarray(t_ref, dtype=float)
+    xy_ref = np.asarray(xy_ref, dtype=float)
+    std = np.asarray(std_ref, dtype=float)
+    t_est = np.asarray(t_est, dtype=float)
+    k = t_ref.size
+    if std.shape != (k,) or not np.all(np.isfinite(std) & (std > 0)):
+        raise ValueError(f"std_ref must be (k,) finite values > 0 m, k = {k}")
+    if not (math.isfinite(sigma) and sigma > 0):
+        raise ValueError(f"sigma must be a finite number > 0, got {sigma!r}")
+    flagged = np.zeros(k, dtype=bool)
+    inside = (t_ref >= t_est[0]) & (t_ref <= t_est[-1])
+    if k < 2 or not np.any(inside):
+        return flagged
+    far = inside.copy()
+    for xy in estimates.values():
+        at = interpolate_xy(t_ref, t_est, np.asarray(xy, dtype=float))
+        far &= np.hypot(*(at - xy_ref).T) > sigma * std
+    dr = interpolate_xy(t_ref, t_est, np.asarray(dr_xy, dtype=float))
+    step = np.diff(xy_ref, axis=0) - np.diff(dr, axis=0)  # (k-1, 2): fix step minus DR step
+    jump = np.hypot(*step.T) > sigma * np.hypot(std[:-1], std[1:])
+    before = np.r_[True, jump]   # disagrees with the previous point (none: True)
+    after = np.r_[jump, True]    # ... with the next point
+    flagged = far & before & after
+    return flagged
 
 
 def point_errors(t_est, xy_est, t_ref, xy_ref, *, label: str = "xy_est"):
@@ -258,14 +334,83 @@ def point_errors(t_est, xy_est, t_ref, xy_ref, *, label: str = "xy_est"):
     return t_kept, err
 
 
-def point_metrics(t_est, xy_est, t_ref, xy_ref, distance_m: float, *, label: str = "xy_est") -> dict:
+def point_metrics(t_est, xy_est, t_ref, xy_ref, distance_m: float, *, label: str = "xy_est",
+                  outliers=None) -> dict:
     """:func:`position_metrics` at reference points (:func:`point_errors`): the same keys, "final"
-    being the error at the last point inside the estimate's span; distance_m (m) is required."""
+    being the error at the last point inside the estimate's span; distance_m (m) is required.
+    outliers: (k,) bool over the points (:func:`flag_reference_outliers`), left out of
+    max_error_m (every point is kept in the other figures)."""
     _, err = point_errors(t_est, xy_est, t_ref, xy_ref, label=label)
     distance = _check_distance(distance_m)
     final = float(err[-1])
-    return {"rmse_m": float(np.sqrt(np.mean(err ** 2))), "max_error_m": float(np.max(err)),
-            "final_error_m": final, "drift_pct": _percent_of(final, distance), "distance_m": float(distance)}
+    kept = err
+    if outliers is not None:
+        t_ref = np.asarray(t_ref, dtype=float)
+        t_est = np.asarray(t_est, dtype=float)
+        mask = np.asarray(outliers, dtype=bool)[(t_ref >= t_est[0]) & (t_ref <= t_est[-1])]
+        kept = err[~mask] if np.any(~mask) else err
+    return {"rmse_m": float(np.sqrt(np.mean(err ** 2))), "max_error_m": float(np.max(kept)),
+            "final_error_m": final, "drift_pct": _percent_of(final, distance), "distance_m": float(distance),
+            **error_distribution(err)}
+
+
+def _as_covariances(name: str, cov, n: int) -> np.ndarray:
+    c = np.asarray(cov, dtype=float)
+    if c.shape != (n, 2, 2):
+        raise ValueError(f"{name} must have shape ({n}, 2, 2), got {c.shape}")
+    if not np.all(np.isfinite(c)):
+        raise ValueError(f"{name} holds {int(np.count_nonzero(~np.isfinite(c)))} non-finite values")
+    return c
+
+
+def _nees(err: np.ndarray, S: np.ndarray) -> np.ndarray:
+    """err^T S^-1 err per row (err (m, 2), S (m, 2, 2)); NaN where S is not positive definite."""
+    a, b, d = S[:, 0, 0], 0.5 * (S[:, 0, 1] + S[:, 1, 0]), S[:, 1, 1]
+    det = a * d - b * b
+    ok = (a > 0) & (det > 1e-12 * np.maximum(a * d, 1e-300))
+    ex, ey = err[:, 0], err[:, 1]
+    with np.errstate(divide="ignore", invalid="ignore"):
+        q = (d * ex * ex - 2.0 * b * ex * ey + a * ey * ey) / det
+    return np.where(ok, q, np.nan)
+
+
+def consistency(t_est, xy_est, cov_est, t_ref, xy_ref, ref_cov=None, *, ref_points: bool = False,
+                label: str = "xy_est") -> dict:
+    """How well an estimate's covariance describes its errors (2 degrees of freedom).
+
+    With a reference trajectory (ref_points False) the reference is interpolated to the estimate
+    times inside its span; with reference points (withheld fixes: ref_points True) the estimate
+    and its covariance are interpolated to each point's time, and the point's own covariance
+    ref_cov (k, 2, 2) m^2 is added (S = P + R).  NEES = e^T S^-1 e per sample; ideal mean 2; a
+    consistent estimate has 95 % of its samples inside the 95 % ellipse (NEES <= chi2(2, 0.95)
+    = 5.99).  Samples whose S is not positive definite (an exactly known start) are left out.
+
+    Returns {"nees": mean NEES, "in_95_pct": % of samples inside, "samples": count used}
+    (nees and in_95_pct None when no sample is usable).  ValueError on NaN/Inf in the inputs.
+    """
+    t_est = _as_times("t_est", t_est)
+    xy_est = _as_xy(label, xy_est, n=len(t_est))
+    cov_est = _as_covariances(f"covariance of {label}", cov_est, len(t_est))
+    t_ref = _as_times("t_ref", t_ref)
+    xy_ref = _as_xy("xy_ref", xy_ref, n=len(t_ref))
+    if ref_points:
+        inside = (t_ref >= t_est[0]) & (t_ref <= t_est[-1])
+        tk = t_ref[inside]
+        err = interpolate_xy(tk, t_est, xy_est) - xy_ref[inside]
+        S = np.stack([np.stack([np.interp(tk, t_est, cov_est[:, i, j]) for j in range(2)], axis=-1)
+                      for i in range(2)], axis=-2)
+        if ref_cov is not None:
+            S = S + _as_covariances("ref_cov", ref_cov, len(t_ref))[inside]
+    else:
+        inside = (t_est >= t_ref[0]) & (t_est <= t_ref[-1])
+        err = xy_est[inside] - interpolate_xy(t_est[inside], t_ref, xy_ref)
+        S = cov_est[inside]
+    q = _nees(err, S)
+    q = q[np.isfinite(q)]
+    if not q.size:
+        return {"nees": None, "in_95_pct": None, "samples": 0}
+    return {"nees": float(np.mean(q)), "in_95_pct": float(100.0 * np.mean(q <= CHI2_2DOF_95)),
+            "samples": int(q.size)}
 
 
 # --------------------------------------------------------------------------- document
@@ -283,6 +428,12 @@ class RunSummary:
     fusion_xy: (n, 2) m, the grid-Kalman fusion, or None (not part of the entry).
     ref_points: the reference is points (withheld fixes; times non-decreasing), not a
     trajectory: see the module docstring.
+    smoothed_xy: (n, 2) m, the RTS smoother over the fusion, or None.
+    covariances: {"<estimator key>": (n, 2, 2) m^2} of the estimators that publish one, or None;
+    ref_cov: (k, 2, 2) m^2, the reference points' own covariance (withheld fixes), or None.
+    With a reference they give the entry's "consistency" (:func:`consistency`).
+    ref_outliers: (k,) bool, reference points flagged as outliers (left out of max_error_m and
+    counted in the entry's "reference_outliers"), or None.
     """
 
     name: str
@@ -295,6 +446,10 @@ class RunSummary:
     distance_m: Optional[float] = None
     fusion_xy: Optional[np.ndarray] = None
     ref_points: bool = False
+    smoothed_xy: Optional[np.ndarray] = None
+    covariances: Optional[dict] = None
+    ref_cov: Optional[np.ndarray] = None
+    ref_outliers: Optional[np.ndarray] = None
 
     def __post_init__(self) -> None:
         where = f" of scenario {self.name!r}"
@@ -306,6 +461,8 @@ class RunSummary:
         self.dr_xy = _as_xy("dr_xy" + where, self.dr_xy, n)
         if self.fusion_xy is not None:
             self.fusion_xy = _as_xy("fusion_xy" + where, self.fusion_xy, n)
+        if self.smoothed_xy is not None:
+            self.smoothed_xy = _as_xy("smoothed_xy" + where, self.smoothed_xy, n)
         if (self.ref_t is None) != (self.ref_xy is None):
             raise ValueError(f"ref_t and ref_xy{where} must be given together (got only "
                              f"{'ref_t' if self.ref_xy is None else 'ref_xy'})")
@@ -315,6 +472,10 @@ class RunSummary:
             self.ref_xy = _as_xy("ref_xy" + where, self.ref_xy, len(self.ref_t))
         if self.distance_m is not None:
             self.distance_m = _check_distance(self.distance_m)
+        if self.ref_outliers is not None:
+            self.ref_outliers = np.asarray(self.ref_outliers, dtype=bool)
+            if self.ref_t is None or self.ref_outliers.shape != self.ref_t.shape:
+                raise ValueError(f"ref_outliers{where} must be (k,) bool over the reference points")
 
     @property
     def has_reference(self) -> bool:
@@ -325,6 +486,8 @@ class RunSummary:
         out = {"grid": self.grid_xy, "ekf": self.ekf_xy}
         if self.fusion_xy is not None:
             out["fusion"] = self.fusion_xy
+        if self.smoothed_xy is not None:
+            out["smoothed"] = self.smoothed_xy
         out["dead_reckoning"] = self.dr_xy
         return out
 
@@ -379,13 +542,22 @@ def summarize_run(run: RunSummary) -> dict:
     for key, xy in run.estimates().items():
         if run.has_reference and run.ref_points:
             entry[key] = point_metrics(run.t, xy, run.ref_t, run.ref_xy, distance,
-                                       label=f"{key} estimate of {run.name!r}")
+                                       label=f"{key} estimate of {run.name!r}", outliers=run.ref_outliers)
         elif run.has_reference:
             entry[key] = position_metrics(run.t, xy, run.ref_t, run.ref_xy, distance,
                                           label=f"{key} estimate of {run.name!r}")
         else:
             entry[key] = {"distance_m": float(distance)}
+    if run.has_reference and run.covariances:
+        entry[CONSISTENCY_KEY] = {
+            key: consistency(run.t, xy, run.covariances[key], run.ref_t, run.ref_xy,
+                             run.ref_cov if run.ref_points else None, ref_points=run.ref_points,
+                             label=f"{key} estimate of {run.name!r}")
+            for key, xy in run.estimates().items() if key in run.covariances}
     entry[DIVERGENCE_KEY] = divergence_pct(run.grid_xy, run.dr_xy, distance)
+    if run.has_reference and run.ref_points:
+        entry[OUTLIERS_KEY] = 0 if run.ref_outliers is None else int(np.count_nonzero(
+            run.ref_outliers & (run.ref_t >= run.t[0]) & (run.ref_t <= run.t[-1])))
     return entry
 
 

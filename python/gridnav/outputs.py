@@ -53,7 +53,7 @@ MANIFEST_FORMAT = "gridnav-output-manifest/1"
 GRIDNAV_FILES = ("metrics.json", "report.md", "trajectory.csv", "fixes.csv", "summary.json", "runs.json",
                  "*_trajectories.png", "*_errors.png", "*_differences.png", "*_activity.png",
                  "*_activity.gif", "*_fusion.png", "grid.tum", "ekf.tum", "dead_reckoning.tum",
-                 "reference.tum", "*_ratemaps.png", "*_scores.json", MARKER)
+                 "fusion.tum", "smoothed.tum", "reference.tum", "*_ratemaps.png", "*_scores.json", MARKER)
 
 
 class OutputError(OSError):

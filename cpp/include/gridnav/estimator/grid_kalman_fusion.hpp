@@ -31,13 +31,14 @@
 // See docs/model.md, eqs. 77-82 and 104-109.
 #pragma once
 
+#include <cmath>
 #include <deque>
+#include <limits>
 #include <memory>
 #include <optional>
 #include <vector>
 
 #include <Eigen/Core>
-#include <cmath>
 
 #include "gridnav/estimator/fix_gate.hpp"
 #include "gridnav/estimator/grid_cell_estimate.hpp"
@@ -57,6 +58,24 @@ struct FusionParams {
   double dvl_scale_std = 0.01;                     ///< prior std of s (relative)
   double dvl_scale_random_walk = 0.0;              ///< 1/sqrt(s)
   double initial_position_std = 0.0;               ///< m, prior std of delta_p per axis
+};
+
+/// One entry of the fusion's history (GridKalmanFusion::record_history): an interval's (or a
+/// gap's) prediction, a fix's update, or a reset: a state set by other means than a Kalman update
+/// (a re-alignment or recovery, the alignment, a position-only update before it), across which the
+/// smoother does not pass information.  x: the total state after the step, [position (m, ENU),
+/// heading offset psi_o (rad), DVL scale s]; P its covariance.  A prediction's F and Q are the
+/// error state's transition and process noise (eq. 79; a gap: F = I, Q its unknown motion); an
+/// update has F = I, Q = 0.  t (s): stamped by the caller (stamp_history), NaN until then.
+/// The offline smoother (gridnav.smoother, RtsSmoother) runs over this history.
+struct FusionHistoryStep {
+  enum class Kind { kPredict = 0, kUpdate = 1, kReset = 2 };
+  Kind kind = Kind::kPredict;
+  double t = std::numeric_limits<double>::quiet_NaN();
+  Eigen::Matrix<double, 4, 4> F = Eigen::Matrix<double, 4, 4>::Identity();
+  Eigen::Matrix<double, 4, 4> Q = Eigen::Matrix<double, 4, 4>::Zero();
+  Eigen::Matrix<double, 4, 1> x = Eigen::Matrix<double, 4, 1>::Zero();
+  Eigen::Matrix<double, 4, 4> P = Eigen::Matrix<double, 4, 4>::Zero();
 };
 
 class GridKalmanFusion {
@@ -104,7 +123,27 @@ class GridKalmanFusion {
   bool has_own_network() const { return own_.has_value(); }
   const GridCellEstimate* own() const { return own_ ? &*own_ : nullptr; }
 
+  /// History recorder (off by default; off, it costs one test per step): every prediction and
+  /// update from here on is appended to history().  A copy of the fusion (a checkpoint) copies it.
+  void record_history(bool on) { recording_ = on; }
+  bool recording_history() const { return recording_; }
+  const std::vector<FusionHistoryStep>& history() const { return history_; }
+  /// Stamps the steps recorded since the last call with t (s).
+  void stamp_history(double t) {
+    for (std::size_t i = history_.size(); i-- > stamped_;) history_[i].t = t;
+    stamped_ = history_.size();
+  }
+
  private:
+  /// Appends a step (when recording) with the state as it is now; position: the nominal's.
+  void record(FusionHistoryStep::Kind kind, const Eigen::Vector2d& position, const Matrix4d& F, const Matrix4d& Q) {
+    if (!recording_) return;
+    FusionHistoryStep step;
+    step.kind = kind;
+    step.F = F, step.Q = Q, step.P = P_;
+    step.x << position, heading_offset_, scale_;
+    history_.push_back(step);
+  }
   struct Pair {  // a fix before the alignment, with the dead-reckoned track at its time
     Eigen::Vector2d q, z;
     Eigen::Matrix2d R;
@@ -121,6 +160,9 @@ class GridKalmanFusion {
   double heading_offset_ = 0.0, scale_ = 0.0;
   Eigen::Vector2d velocity_ = Eigen::Vector2d::Zero();
   int held_intervals_ = 0;  // intervals the current DVL sample has been held over
+  bool recording_ = false;
+  std::vector<FusionHistoryStep> history_;
+  std::size_t stamped_ = 0;  // history_[0, stamped_) carry their time
   bool aligned_ = true;
   int alignments_ = 0;
   Eigen::Vector2d raw_ = Eigen::Vector2d::Zero();           // uncorrected dead reckoning (m)
