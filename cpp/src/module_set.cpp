@@ -28,8 +28,10 @@ void ModuleSetParams::validate() const {
   for (std::size_t m = 0; m < modules.size(); ++m) {
     const ModuleSpec& s = modules[m];
     const std::string which = "module " + std::to_string(m) + ": ";
-    if (!(std::isfinite(s.alpha) && s.alpha > 0.0))
-      throw std::invalid_argument(which + "alpha must be finite and > 0 (sheet units per metre), got " + fmt(s.alpha));
+    if (!(std::isfinite(s.alpha) && s.alpha >= IntegratorParams::kMinAlpha && s.alpha <= IntegratorParams::kMaxAlpha))
+      throw std::invalid_argument(which + "alpha must be in [" + fmt(IntegratorParams::kMinAlpha) + ", " +
+                                  fmt(IntegratorParams::kMaxAlpha) +
+                                  "] (sheet units per metre: a grid spacing of 1 mm to 1000 km), got " + fmt(s.alpha));
     if (!std::isfinite(s.beta)) throw std::invalid_argument(which + "beta must be finite (rad), got " + fmt(s.beta));
     NetworkParams n = network;
     n.nx = s.nx;
@@ -52,6 +54,16 @@ void ModuleSetParams::validate_decoding() const {
     throw std::invalid_argument("phase_tolerance must be in (0, 0.5) sheet units, got " + fmt(phase_tolerance));
   if (!(std::isfinite(decode_range_m) && decode_range_m > 0.0))
     throw std::invalid_argument("decode_range_m must be finite and > 0 (m), got " + fmt(decode_range_m));
+  // A search refines every image of the coarsest module's phase in the square: their number
+  // grows as (decode_range_m / coarsest spacing)^2.  Bounded so that a search stays ~1 s (one
+  // module does not decode: no search).
+  double coarsest = 0.0;
+  for (const ModuleSpec& s : modules)
+    if (std::isfinite(s.alpha) && s.alpha > 0.0) coarsest = std::max(coarsest, 1.0 / s.alpha);
+  if (modules.size() > 1 && coarsest > 0.0 && decode_range_m > kMaxDecodeSpacings * coarsest)
+    throw std::invalid_argument("decode_range_m must be at most " + fmt(kMaxDecodeSpacings) +
+                                " coarsest grid spacings (" + fmt(kMaxDecodeSpacings * coarsest) +
+                                " m here: a search costs (decode_range_m / spacing)^2), got " + fmt(decode_range_m));
 }
 
 std::vector<ModuleGeometry> ModuleSet::geometry(const std::vector<ModuleSpec>& modules) {

@@ -55,6 +55,15 @@ std::string to_string(Metric metric) { return metric == Metric::kExact ? "exact"
 std::string to_string(Method method) { return method == Method::kFft ? "fft" : "dense"; }
 
 void NetworkParams::validate() const {
+  // Memory: the FFT method keeps a few arrays of nx * ny, the dense one an (nx ny)^2 weight matrix
+  // (checked before the sheet is built).
+  const long long cells = static_cast<long long>(nx) * ny;
+  const long long most = method == Method::kDense ? kMaxDenseCells : kMaxCells;
+  if (nx > 0 && ny > 0 && cells > most)
+    throw std::invalid_argument(
+        "nx * ny must be at most " + std::to_string(most) + " cells with method '" + to_string(method) + "' (" +
+        (method == Method::kDense ? "an (nx ny)^2 weight matrix" : "memory per module") + "), got " +
+        std::to_string(nx) + " x " + std::to_string(ny) + " = " + std::to_string(cells));
   SheetGeometry(nx, ny);  // throws for odd nx and small sizes
   if (!(std::isfinite(I) && I > 0.0)) throw std::invalid_argument("I must be finite and > 0, got " + fmt(I));
   if (!(std::isfinite(T) && T >= 0.0 && T < I))
@@ -67,9 +76,8 @@ void NetworkParams::validate() const {
     throw std::invalid_argument(
         "method must be 'dense' when metric is 'guanella7': the 7-shift formula is not "
         "translation invariant, so it has no convolution form");
-  if (!(std::isfinite(noise_std) && noise_std >= 0.0))
-    throw std::invalid_argument("noise_std must be finite and >= 0 (of the mean activity, per step), got " +
-                                fmt(noise_std));
+  if (!(std::isfinite(noise_std) && noise_std >= 0.0 && noise_std <= 1.0))
+    throw std::invalid_argument("noise_std must be in [0, 1] (of the mean activity, per step), got " + fmt(noise_std));
 }
 
 GridCellNetwork::GridCellNetwork(const NetworkParams& params)

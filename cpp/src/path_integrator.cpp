@@ -13,21 +13,27 @@ namespace gridnav {
 using detail::fmt;
 
 void IntegratorParams::validate() const {
-  if (!(std::isfinite(alpha) && alpha > 0.0))
-    throw std::invalid_argument("alpha must be finite and > 0 (sheet units per metre), got " + fmt(alpha));
+  if (!(std::isfinite(alpha) && alpha >= kMinAlpha && alpha <= kMaxAlpha))
+    throw std::invalid_argument("alpha must be in [" + fmt(kMinAlpha) + ", " + fmt(kMaxAlpha) +
+                                "] (sheet units per metre: a grid spacing of 1 mm to 1000 km), got " + fmt(alpha));
   if (!std::isfinite(beta)) throw std::invalid_argument("beta must be finite (rad), got " + fmt(beta));
-  if (!(std::isfinite(gamma) && gamma >= 0.0))
-    throw std::invalid_argument("gamma must be finite and >= 0 (metres per sheet unit; 0 selects 1/alpha), got " +
-                                fmt(gamma));
-  if (settle_steps < 0) throw std::invalid_argument("settle_steps must be >= 0, got " + std::to_string(settle_steps));
-  if (!(std::isfinite(settle_tolerance) && settle_tolerance >= 0.0))
+  if (!(std::isfinite(gamma) && gamma >= 0.0 && gamma <= 1.0 / kMinAlpha))
+    throw std::invalid_argument("gamma must be in [0, " + fmt(1.0 / kMinAlpha) +
+                                "] (metres per sheet unit; 0 selects 1/alpha), got " + fmt(gamma));
+  if (settle_steps < 0 || settle_steps > kMaxSettleSteps)
+    throw std::invalid_argument("settle_steps must be in [0, " + std::to_string(kMaxSettleSteps) + "], got " +
+                                std::to_string(settle_steps));
+  // Below 1e-15 sheet units per step (the resolution of a position on a unit sheet) no bump
+  // ever counts as settled.
+  if (!(std::isfinite(settle_tolerance) &&
+        (settle_tolerance == 0.0 || (settle_tolerance >= 1e-15 && settle_tolerance <= 1.0))))
     throw std::invalid_argument(
-        "settle_tolerance must be finite and >= 0 (sheet units per step; 0 settles for "
-        "exactly settle_steps), got " +
+        "settle_tolerance must be 0 (settle for exactly settle_steps) or in [1e-15, 1] sheet units per step, got " +
         fmt(settle_tolerance));
-  if (max_settle_steps < settle_steps)
-    throw std::invalid_argument("max_settle_steps must be >= settle_steps (" + std::to_string(settle_steps) +
-                                "), got " + std::to_string(max_settle_steps));
+  if (max_settle_steps < settle_steps || max_settle_steps > kMaxSettleSteps)
+    throw std::invalid_argument("max_settle_steps must be in [settle_steps, " + std::to_string(kMaxSettleSteps) +
+                                "] = [" + std::to_string(settle_steps) + ", " + std::to_string(kMaxSettleSteps) +
+                                "], got " + std::to_string(max_settle_steps));
   if (!(std::isfinite(max_shift) && max_shift > 0.0 && max_shift <= 0.25))
     throw std::invalid_argument("max_shift must be in (0, 0.25] sheet units, got " + fmt(max_shift));
 }

@@ -70,9 +70,15 @@ def _estimator_config(args):
             except ValueError:
                 raise ValueError(f"{option} expects 6 comma-separated numbers, got {text!r}") from None
     try:
-        return EstimatorConfig.from_dict(values)
+        config = EstimatorConfig.from_dict(values)
     except ValueError as err:  # names the parameter, the value and what is accepted
         raise ValueError(f"--param: {err}") from None
+    from .pipeline import StreamingEstimator
+    try:  # the network must form its bump with these parameters: said now, not for every log
+        StreamingEstimator(config)
+    except RuntimeError as err:
+        raise ValueError(f"--param: the estimator cannot be built with these parameters: {err}") from None
+    return config
 
 
 def _print_table(doc: dict) -> None:

@@ -15,9 +15,12 @@ Output folder of a run (scenario or replay):
 The reference of the metrics: the log's truth (simulator, reference topic or file) where it has
 one; else the fixes withheld by ``fix_period`` (:mod:`gridnav.fixes`), compared at their own
 times; else none (differences to dead reckoning). The estimators start at the reference at the
-first DVL sample, or, without truth, at the first fix fed to them (initial_position, with
-initial_position_std from its covariance), unless the configuration names an initial_position;
-z starts at the first depth sample (unless the configuration names an initial_z).
+first DVL sample, or, without truth, where the first fix fed to them says they were: anchored at
+the fix's own stamp, the start is the fix minus the dead-reckoned displacement from the first DVL
+sample to that stamp (initial_position; initial_position_std from the fix's covariance and the
+dead reckoning's over that stretch; docs/model.md, eq. 104), unless the configuration names an
+initial_position; z starts at the first depth sample (unless the configuration names an
+initial_z). Fixes stamped outside the DVL span by more than max_gap_s are fed to none.
 
 Every file is written to a temporary file and renamed into place, and an output folder is
 built as a whole beside its destination and swapped in at the end (gridnav.outputs), so a
@@ -62,6 +65,8 @@ class RunOutput:
     #: and what the metrics were computed against: "truth", "withheld fixes" or "" (none).
     fixes: Optional[PositionFixes] = None
     fix_used: Optional[np.ndarray] = None
+    #: Which fixes lie outside the log's DVL span by more than max_gap_s (fed to none).
+    fix_outside: Optional[np.ndarray] = None
     reference: str = ""
     #: The configuration the estimators ran with (the start aligned to the reference or first fix).
     config: Optional[EstimatorConfig] = None
@@ -69,7 +74,7 @@ class RunOutput:
     def fix_table(self) -> dict:
         """The columns of fixes.csv (gridnav.fixes.fix_table)."""
         used = self.fix_used if self.fix_used is not None else np.ones(0, bool)
-        return gf.fix_table(self.fixes, used, self.result.fixes)
+        return gf.fix_table(self.fixes, used, self.result.fixes, self.fix_outside)
 
     @property
     def fusion_ran(self) -> bool:
@@ -86,6 +91,33 @@ def _reference_at(log: SensorLog, t: float) -> Optional[np.ndarray]:
     return np.array([np.interp(t, tr.t, tr.xy[:, 0]), np.interp(t, tr.t, tr.xy[:, 1])])
 
 
+def _dead_reckoned_to(log: SensorLog, config: EstimatorConfig, t_fix: float):
+    """(displacement (2,) m, mean horizontal variance m^2) of dead reckoning from the first
+    processed DVL sample to t_fix (linear between outputs; 0 at or before the first), from a
+    pass of the estimator (without EKF, fusion, fixes or depth) over the log up to the first
+    DVL sample at or after t_fix: the same dead reckoning as the run itself."""
+    import dataclasses
+    dvl, imu = log.dvl, log.imu
+    if not len(dvl) or t_fix <= float(dvl.t[0]):
+        return np.zeros(2), 0.0
+    n = min(len(dvl), int(np.searchsorted(dvl.t, t_fix, side="left")) + 1)
+    t_cut = float(dvl.t[n - 1])
+    m = int(np.searchsorted(imu.t, t_cut + config.max_latency_s, side="right"))
+    cut = dataclasses.replace(
+        log, fixes=None, depth=None, truth=None,
+        dvl=dataclasses.replace(dvl, **{f.name: getattr(dvl, f.name)[:n] for f in dataclasses.fields(dvl)}),
+        imu=dataclasses.replace(imu, **{f.name: getattr(imu, f.name)[:m] for f in dataclasses.fields(imu)}))
+    quick = EstimatorConfig(**{**config.to_dict(), "ekf": False, "fusion": False, "record_cells": ()})
+    try:
+        r = run_log(cut, quick, n_snapshots=0)
+    except ValueError:  # nothing processed before the fix: no displacement to remove
+        return np.zeros(2), 0.0
+    shift = np.array([np.interp(t_fix, r.t, r.dr_xy[:, k]) for k in range(2)])
+    j = min(len(r.t) - 1, int(np.searchsorted(r.t, t_fix, side="left")))
+    var = float(0.5 * (r.dr_cov[j, 0, 0] + r.dr_cov[j, 1, 1])) if r.dr_cov is not None else 0.0
+    return shift, (var if np.isfinite(var) else 0.0)
+
+
 def evaluate(log: SensorLog, config: Optional[EstimatorConfig] = None, align_to_reference: bool = True,
              progress: Optional[Callable[[float], None]] = None, n_snapshots: int = 6,
              fix_period: Optional[float] = None) -> RunOutput:
@@ -93,18 +125,24 @@ def evaluate(log: SensorLog, config: Optional[EstimatorConfig] = None, align_to_
 
     With a reference and align_to_reference, the estimators start at the reference position
     at the first DVL stamp (they know no absolute position otherwise). Without one, where fixes
-    are fed, they start at the first fed fix (initial_position, initial_position_std from its
-    covariance: :func:`gridnav.fixes.initial_from_fixes`) unless ``config.initial_position`` is
-    not the default (0, 0); z starts at the first depth sample unless ``config.initial_z`` is
-    not 0. fix_period (s): feed at most one fix per window of this length and
-    withhold the rest (:mod:`gridnav.fixes`); withheld fixes are the reference when there is
+    are fed, they start at the first usable fed fix minus the dead-reckoned displacement from the
+    first DVL sample to its stamp (initial_position; initial_position_std from its covariance
+    (:func:`gridnav.fixes.initial_from_fixes`) and the dead reckoning's up to it), unless
+    ``config.initial_position`` is not the default (0, 0); fixes stamped outside the DVL span by
+    more than max_gap_s are fed to none (``fix_outside``); z starts at the first depth sample
+    unless ``config.initial_z`` is not 0. fix_period (s): feed at most one fix per window of
+    this length and withhold the rest (:mod:`gridnav.fixes`); withheld fixes are the reference when there is
     no truth."""
     import dataclasses
     config = config or EstimatorConfig()
     all_fixes = log.fixes if log.fixes is not None and len(log.fixes) else None
-    used = gf.thin_fixes(all_fixes, fix_period)
+    # Fixes stamped outside the log's DVL span (by more than max_gap_s) are fed to no estimator.
+    inside = (gf.inside_log(all_fixes, float(log.dvl.t[0]), float(log.dvl.t[-1]), config.max_gap_s)
+              if all_fixes is not None and len(log.dvl) else np.ones(0 if all_fixes is None else len(all_fixes), bool))
+    used = np.zeros(len(inside), dtype=bool)
+    used[inside] = gf.thin_fixes(gf.subset_fixes(all_fixes, inside), fix_period)
     fed = gf.subset_fixes(all_fixes, used)
-    withheld = gf.subset_fixes(all_fixes, ~used)
+    withheld = gf.subset_fixes(all_fixes, inside & ~used)
     if all_fixes is not None and not np.all(used):
         log = dataclasses.replace(log, fixes=fed)
     has_truth = log.truth is not None and len(log.truth) > 1
@@ -127,10 +165,19 @@ def evaluate(log: SensorLog, config: Optional[EstimatorConfig] = None, align_to_
                 break
             t_start = float(result.t[0])
     elif align_to_reference and not has_truth and tuple(config.initial_position) == (0.0, 0.0):
-        first = gf.initial_from_fixes(fed)
+        first = gf.usable_fix_index(fed)
         if first is not None:
-            config = EstimatorConfig(**{**config.to_dict(), "initial_position": first[0],
-                                        "initial_position_std": max(first[1], config.initial_position_std)})
+            # Anchored at the fix's own stamp: the start is the fix minus the dead-reckoned
+            # displacement from the first DVL sample to it, its variance the fix's plus the dead
+            # reckoning's over that stretch (docs/model.md, eq. 104).
+            (x, y), std = gf.initial_from_fixes(fed)
+            shift, dr_var = _dead_reckoned_to(log, config, float(fed.t[first]))
+            start = (x - float(shift[0]), y - float(shift[1]))
+            if max(abs(start[0]), abs(start[1])) <= gf.MAX_FIX_POSITION_M:
+                config = EstimatorConfig(**{
+                    **config.to_dict(), "initial_position": start,
+                    "initial_position_std": min(gf.MAX_FIX_POSITION_M,
+                                                max(float(np.sqrt(std ** 2 + dr_var)), config.initial_position_std))})
     if result is None:
         result = run_log(log, config, n_snapshots=n_snapshots, progress=progress)
     fusion = result.fusion_xy if (config.fusion and fed is not None and result.fusion_xy is not None) else None
@@ -150,7 +197,8 @@ def evaluate(log: SensorLog, config: Optional[EstimatorConfig] = None, align_to_
     if not config.ekf:
         entry.pop("ekf", None)
     return RunOutput(name=log.name, result=result, summary=summary, entry=entry, fixes=all_fixes, config=config,
-                     fix_used=used if all_fixes is not None else None, reference=reference)
+                     fix_used=used if all_fixes is not None else None,
+                     fix_outside=~inside if all_fixes is not None else None, reference=reference)
 
 
 def write_trajectory_csv(path: Path, run: RunOutput, log: SensorLog) -> str:
@@ -267,10 +315,14 @@ def write_run_artefacts(out_dir: Path, run: RunOutput, log: SensorLog, tank=None
 OUTLIER_SIGMA = 5.0
 
 
+def _outside(run: RunOutput) -> np.ndarray:
+    return run.fix_outside if run.fix_outside is not None else np.zeros(len(run.fixes), bool)
+
+
 def _far_withheld(run: RunOutput) -> int:
     """How many withheld fixes inside the run lie more than OUTLIER_SIGMA of their std from every estimate."""
     r = run.result
-    idx = np.flatnonzero(~run.fix_used)
+    idx = np.flatnonzero(~run.fix_used & ~_outside(run))
     t = run.fixes.t[idx]
     inside = (t >= r.t[0]) & (t <= r.t[-1])
     idx, t = idx[inside], t[inside]
@@ -296,9 +348,12 @@ def _stats_notes(run: RunOutput) -> List[str]:
              f"{s['dvl_invalid']} invalid (skipped), {s['dvl_gaps']} gaps > max_gap_s not bridged, "
              f"{s['dvl_before_heading'] + s['dvl_no_heading']} without heading; {s['imu_received']} heading samples."]
     if run.fixes is not None:
-        withheld = int(np.count_nonzero(~run.fix_used))
-        notes.append(f"{run.name}: {len(run.fixes)} position fixes, {len(run.fixes) - withheld} fed to the "
-                     f"estimators, {withheld} withheld; reference of the metrics: {run.reference or 'none'}.")
+        outside = int(np.count_nonzero(_outside(run)))
+        withheld = int(np.count_nonzero(~run.fix_used)) - outside
+        notes.append(f"{run.name}: {len(run.fixes)} position fixes, {len(run.fixes) - withheld - outside} fed to "
+                     f"the estimators, {withheld} withheld"
+                     + (f", {outside} stamped outside the log's DVL span by more than max_gap_s (not fed)"
+                        if outside else "") + f"; reference of the metrics: {run.reference or 'none'}.")
         notes += [f"{run.name}: {line}" for line in gf.counts_by_source(run.fix_table())]
         if run.reference == "withheld fixes":
             far = _far_withheld(run)

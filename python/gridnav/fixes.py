@@ -15,7 +15,8 @@ fix, what each estimator did (``gridnav.FixDecision``: ``accepted``, ``rejected`
 Mahalanobis gate), ``recovered`` (ended a run of consistent rejections: re-localized to it),
 ``not_seen`` (the estimator is off or had not started), ``invalid`` (the fix's covariance was
 unusable: the estimator counted it and ignored it)) and its Mahalanobis distance; a withheld
-fix has ``withheld`` and empty decisions.
+fix has ``withheld`` and empty decisions, a fix stamped outside the log's DVL span (by more than
+max_gap_s) ``outside_log`` and empty decisions: it is fed to no estimator (:func:`inside_log`).
 """
 from __future__ import annotations
 
@@ -30,12 +31,18 @@ import numpy as np
 from .data import PositionFixes
 
 __all__ = ["ESTIMATORS", "DECISION_NAMES", "thin_fixes", "subset_fixes", "initial_from_fixes",
-           "fix_table", "write_fixes_csv", "FIXES_CSV_COLUMNS"]
+           "fix_table", "write_fixes_csv", "FIXES_CSV_COLUMNS", "inside_log", "MAX_FIX_POSITION_M", "MIN_FIX_STD_M"]
 
 #: Estimators that take fixes, in the order of fixes.csv.
 ESTIMATORS = ("grid", "ekf", "fusion")
 #: gridnav.FixDecision codes -> the words written to fixes.csv.
 DECISION_NAMES = {0: "not_seen", 1: "accepted", 2: "rejected", 3: "recovered"}
+#: m: the C++ core's bounds on a fix (EstimatorParams::kMaxFixPositionM, kMinFixStdM): a fix with
+#: |x| or |y| beyond MAX_FIX_POSITION_M (half the Earth's circumference: no point on Earth lies
+#: farther from a datum) or a horizontal std beyond it is invalid (counted, ignored); a std below
+#: MIN_FIX_STD_M (1 mm, below any positioning sensor's) is floored to it.
+MAX_FIX_POSITION_M = 2.0e7
+MIN_FIX_STD_M = 1.0e-3
 FIXES_CSV_COLUMNS = ("t", "arrival", "x", "y", "z", "source", "status",
                      "grid", "grid_mahalanobis", "ekf", "ekf_mahalanobis", "fusion", "fusion_mahalanobis")
 
@@ -76,18 +83,44 @@ def subset_fixes(fixes: Optional[PositionFixes], mask: np.ndarray) -> Optional[P
                          source=[fixes.source[i] for i in idx], arrival=fixes.arrival[idx])
 
 
-def initial_from_fixes(fixes: Optional[PositionFixes]) -> Optional[Tuple[Tuple[float, float], float]]:
-    """((x, y), std) of the first fix with a usable horizontal covariance: its position (m) and
-    sqrt of the mean of its two horizontal variances (m), the estimators' initial_position and
-    initial_position_std. None without such a fix."""
+def usable_fix_index(fixes: Optional[PositionFixes]) -> Optional[int]:
+    """Index of the first fix the estimators can take (finite, |x|, |y| <= MAX_FIX_POSITION_M, a
+    positive definite horizontal covariance whose variances are at most MAX_FIX_POSITION_M^2:
+    the C++ core's rule), or None."""
     if fixes is None:
         return None
     for i in range(len(fixes)):
         xy = fixes.xyz[i, :2]
         c = fixes.cov[i, :2, :2]
-        if np.all(np.isfinite(xy)) and np.all(np.isfinite(c)) and c[0, 0] > 0 and c[1, 1] > 0:
-            return (float(xy[0]), float(xy[1])), float(math.sqrt(0.5 * (c[0, 0] + c[1, 1])))
+        if not (math.isfinite(float(fixes.t[i])) and np.all(np.isfinite(xy)) and np.all(np.isfinite(c))):
+            continue
+        if np.max(np.abs(xy)) > MAX_FIX_POSITION_M or max(c[0, 0], c[1, 1]) > MAX_FIX_POSITION_M ** 2:
+            continue
+        if c[0, 0] > 0 and c[1, 1] > 0 and c[0, 0] * c[1, 1] - c[0, 1] * c[1, 0] > 0:
+            return i
     return None
+
+
+def initial_from_fixes(fixes: Optional[PositionFixes]) -> Optional[Tuple[Tuple[float, float], float]]:
+    """((x, y), std) of the first usable fix (:func:`usable_fix_index`): its position (m) and
+    sqrt of the mean of its two horizontal variances (m), floored at MIN_FIX_STD_M. None without
+    such a fix. (The start of a run is that fix minus the dead-reckoned displacement up to its
+    stamp: :func:`gridnav.experiment.evaluate`.)"""
+    i = usable_fix_index(fixes)
+    if i is None:
+        return None
+    xy, c = fixes.xyz[i, :2], fixes.cov[i, :2, :2]
+    return (float(xy[0]), float(xy[1])), max(MIN_FIX_STD_M, float(math.sqrt(0.5 * (c[0, 0] + c[1, 1]))))
+
+
+def inside_log(fixes: Optional[PositionFixes], t_first: float, t_last: float, tolerance: float) -> np.ndarray:
+    """(k,) bool: the fixes stamped inside [t_first - tolerance, t_last + tolerance] (the log's
+    DVL span, tolerance = max_gap_s: the longest the estimators carry a velocity). The others
+    are not fed: applied at the first (or after the last) DVL sample they would place the track
+    where the vehicle was not (``outside_log`` in fixes.csv, counted in the run's notes)."""
+    if fixes is None:
+        return np.zeros(0, dtype=bool)
+    return (fixes.t >= t_first - tolerance) & (fixes.t <= t_last + tolerance)
 
 
 def _record_index(records: Optional[dict]) -> Dict[tuple, int]:
@@ -100,10 +133,12 @@ def _record_index(records: Optional[dict]) -> Dict[tuple, int]:
     return index
 
 
-def fix_table(fixes: Optional[PositionFixes], used: np.ndarray, records: Optional[dict]) -> dict:
+def fix_table(fixes: Optional[PositionFixes], used: np.ndarray, records: Optional[dict],
+              outside: Optional[np.ndarray] = None) -> dict:
     """Columns of fixes.csv (see FIXES_CSV_COLUMNS and the module docstring): every fix of the log,
-    fed (``status`` "used") or withheld, with each estimator's decision (words) and Mahalanobis
-    distance (NaN where there is none)."""
+    fed (``status`` "used"), withheld, or stamped outside the log's span (``outside_log``, where
+    outside is True: not fed, :func:`inside_log`), with each estimator's decision (words) and
+    Mahalanobis distance (NaN where there is none)."""
     k = 0 if fixes is None else len(fixes)
     out: Dict[str, list] = {c: [] for c in FIXES_CSV_COLUMNS}
     index = _record_index(records)
@@ -115,7 +150,8 @@ def fix_table(fixes: Optional[PositionFixes], used: np.ndarray, records: Optiona
         out["y"].append(y)
         out["z"].append(z)
         out["source"].append(fixes.source[i])
-        out["status"].append("used" if used[i] else "withheld")
+        out["status"].append("used" if used[i] else
+                             "outside_log" if outside is not None and outside[i] else "withheld")
         j = index.get((float(fixes.t[i]), x, y, fixes.source[i])) if used[i] else None
         for name in ESTIMATORS:
             if not used[i]:
@@ -156,8 +192,8 @@ def decision_masks(table: dict, estimator: str = "grid") -> Dict[str, np.ndarray
     used = status == "used"
     return {"accepted": used & np.isin(decision, ["accepted", "recovered"]),
             "rejected": used & (decision == "rejected"),
-            "not used": used & np.isin(decision, ["not_seen", "invalid"]),
-            "withheld": ~used}
+            "not used": (used & np.isin(decision, ["not_seen", "invalid"])) | (status == "outside_log"),
+            "withheld": status == "withheld"}
 
 
 def counts_by_source(table: dict) -> List[str]:
@@ -169,7 +205,10 @@ def counts_by_source(table: dict) -> List[str]:
     for s in sources:
         rows = src == s
         used = rows & (status == "used")
-        parts = [f"{int(used.sum())} used", f"{int((rows & ~used).sum())} withheld"]
+        outside = rows & (status == "outside_log")
+        parts = [f"{int(used.sum())} used", f"{int((rows & (status == 'withheld')).sum())} withheld"]
+        if outside.any():
+            parts.append(f"{int(outside.sum())} outside the log's time span (not fed)")
         for name in ESTIMATORS:
             d = np.array(table[name], dtype=object)[used]
             parts.append(f"{name}: {int(np.isin(d, ['accepted', 'recovered']).sum())} accepted, "

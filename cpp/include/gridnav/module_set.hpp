@@ -34,6 +34,8 @@ struct ModuleSetParams {
   IntegratorParams integrator;      ///< settle_steps, settle_tolerance, max_settle_steps, max_shift
   double phase_tolerance = 0.05;    ///< sheet units: a decode consistent to this is certain (PhaseDecoder)
   double decode_range_m = 500.0;    ///< m: the side of the square around the anchor the decoder searches
+  /// decode_range_m is at most this many coarsest grid spacings (validate_decoding).
+  static constexpr double kMaxDecodeSpacings = 1000.0;
 
   /// M modules (M >= 1) from the finest spacing 1/alpha (m) up, each sqrt(2) coarser and turned by
   /// orientation_step (rad), all on nx x ny sheets: the defaults behind EstimatorConfig(modules=M).
@@ -42,8 +44,8 @@ struct ModuleSetParams {
                                                  double orientation_step = 7.0 * 3.14159265358979323846 / 180.0,
                                                  int nx = 30, int ny = 30);
   void validate() const;  ///< std::invalid_argument naming the parameter
-  /// phase_tolerance in (0, 0.5) and decode_range_m finite and > 0 (part of validate; also
-  /// checked with a single module, which does not decode).
+  /// phase_tolerance in (0, 0.5) and decode_range_m in (0, kMaxDecodeSpacings coarsest spacings] with several modules
+  /// (part of validate; also checked with a single module, which does not decode).
   void validate_decoding() const;
 };
 

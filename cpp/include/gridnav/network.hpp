@@ -29,7 +29,10 @@ std::string to_string(Metric metric);
 std::string to_string(Method method);
 
 struct NetworkParams {
-  int nx = 30;          // cells along x (even, >= 4)
+  // Bounds of validate(), memory: nx * ny cells with the FFT method, an (nx ny)^2 weight matrix
+  // with the dense one (4096 cells: 134 MB).
+  static constexpr long long kMaxCells = 262144, kMaxDenseCells = 4096;
+  int nx = 30;          // cells along x (even, >= 4; nx * ny <= kMaxCells, kMaxDenseCells for 'dense')
   int ny = 30;          // cells along y (>= 4)
   double I = 0.3;       // excitation intensity (> 0)
   double T = 0.05;      // inhibition shift (0 <= T < I)
@@ -42,7 +45,7 @@ struct NetworkParams {
   // step every cell's normalized rate a_j gets noise_std * mean(a) * xi_j, xi_j ~ N(0, 1) from a
   // generator seeded by `seed` (a stream of its own), then relu and renormalization.  Unit: the
   // mean activity per step.  0 (the default): the deterministic network.
-  double noise_std = 0.0;
+  double noise_std = 0.0;  // in [0, 1]
 
   // Throws std::invalid_argument naming the parameter and its accepted range.
   void validate() const;

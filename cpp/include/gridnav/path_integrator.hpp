@@ -12,7 +12,11 @@
 namespace gridnav {
 
 struct IntegratorParams {
-  double alpha = 1.0;      // gain, sheet units per metre (grid spacing 1/alpha m); > 0
+  // Bounds of validate(): a grid spacing 1/alpha of 1 mm to 1000 km; settling (network steps
+  // when the estimator is built) of at most kMaxSettleSteps.
+  static constexpr double kMinAlpha = 1.0e-6, kMaxAlpha = 1.0e3;
+  static constexpr int kMaxSettleSteps = 1000000;
+  double alpha = 1.0;      // gain, sheet units per metre (grid spacing 1/alpha m); in [kMinAlpha, kMaxAlpha]
   double beta = 0.0;       // bias angle of the velocity input, rad
   double gamma = 0.0;      // output scale, metres per sheet unit; 0 means 1/alpha
   int settle_steps = 300;  // zero-velocity iterations before integrating (at least); >= 0

@@ -12,13 +12,17 @@ namespace gridnav {
 using detail::fmt;
 
 namespace {
-void require_positive(double value, const char* name, const char* unit) {
-  if (!(std::isfinite(value) && value > 0.0))
-    throw std::invalid_argument(std::string(name) + " must be a finite number > 0 (" + unit + "), got " + fmt(value));
+// (0, upper] or [0, upper]: the bound keeps every square of the value finite, or the memory and
+// time the parameter sets proportional to the data (docs/model.md, section 23).
+void require_positive_at_most(double value, double upper, const char* name, const char* unit) {
+  if (!(std::isfinite(value) && value > 0.0 && value <= upper))
+    throw std::invalid_argument(std::string(name) + " must be in (0, " + fmt(upper) + "] (" + unit + "), got " +
+                                fmt(value));
 }
-void require_non_negative(double value, const char* name, const char* unit) {
-  if (!(std::isfinite(value) && value >= 0.0))
-    throw std::invalid_argument(std::string(name) + " must be a finite number >= 0 (" + unit + "), got " + fmt(value));
+void require_non_negative_at_most(double value, double upper, const char* name, const char* unit) {
+  if (!(std::isfinite(value) && value >= 0.0 && value <= upper))
+    throw std::invalid_argument(std::string(name) + " must be in [0, " + fmt(upper) + "] (" + unit + "), got " +
+                                fmt(value));
 }
 }  // namespace
 
@@ -38,32 +42,38 @@ void EstimatorParams::validate() const {
   network.validate();
   integrator.validate();
   if (ekf) ekf_params.validate();
-  require_positive(default_dvl_std, "default_dvl_std", "m/s");
-  require_positive(default_yaw_std, "default_yaw_std", "rad");
-  require_positive(default_yaw_rate_std, "default_yaw_rate_std", "rad/s");
-  require_positive(max_speed_mps, "max_speed_mps", "m/s");
-  require_positive(max_gap_s, "max_gap_s", "s");
-  require_positive(gap_speed_std, "gap_speed_std", "m/s");
-  require_positive(max_imu_gap_s, "max_imu_gap_s", "s");
-  require_positive(max_latency_s, "max_latency_s", "s");
-  require_non_negative(heading_bias_std, "heading_bias_std", "rad");
-  require_non_negative(dvl_scale_std, "dvl_scale_std", "relative");
+  require_positive_at_most(default_dvl_std, kMaxSpeedStd, "default_dvl_std", "m/s");
+  require_positive_at_most(default_yaw_std, kPi, "default_yaw_std", "rad");
+  require_positive_at_most(default_yaw_rate_std, kMaxYawRateStd, "default_yaw_rate_std", "rad/s");
+  require_positive_at_most(max_speed_mps, kMaxSpeed, "max_speed_mps", "m/s");
+  require_positive_at_most(max_gap_s, kMaxGapS, "max_gap_s", "s");
+  require_positive_at_most(gap_speed_std, kMaxSpeedStd, "gap_speed_std", "m/s");
+  require_positive_at_most(max_imu_gap_s, kMaxLatencyS, "max_imu_gap_s", "s");
+  require_positive_at_most(max_latency_s, kMaxLatencyS, "max_latency_s", "s");
+  require_non_negative_at_most(heading_bias_std, kPi, "heading_bias_std", "rad");
+  require_non_negative_at_most(dvl_scale_std, 1.0, "dvl_scale_std", "relative");
   if (max_latency_s < max_imu_gap_s)
     throw std::invalid_argument("max_latency_s (" + fmt(max_latency_s) + " s) must be >= max_imu_gap_s (" +
                                 fmt(max_imu_gap_s) +
                                 " s): a DVL sample inside an accepted IMU gap must be allowed to wait for "
                                 "the heading after it");
-  require_non_negative(initial_position_std, "initial_position_std", "m");
-  if (!std::isfinite(initial_z)) throw std::invalid_argument("initial_z must be finite (m, up), got " + fmt(initial_z));
-  if (!std::isfinite(heading_offset))
-    throw std::invalid_argument("heading_offset must be finite (rad), got " + fmt(heading_offset));
-  require_positive(fix_rejection_threshold, "fix_rejection_threshold", "standard deviations");
-  if (fix_recovery_count < 0)
-    throw std::invalid_argument("fix_recovery_count must be >= 0 (0: never recover), got " +
-                                std::to_string(fix_recovery_count));
-  require_non_negative(fix_delay_window_s, "fix_delay_window_s", "s");
-  require_non_negative(grid_process_noise, "grid_process_noise", "m^2/s");
-  require_positive(default_depth_std, "default_depth_std", "m");
+  require_non_negative_at_most(initial_position_std, kMaxFixPositionM, "initial_position_std", "m");
+  if (!(std::isfinite(initial_z) && std::abs(initial_z) <= kMaxAbsZ))
+    throw std::invalid_argument("initial_z must be in [-" + fmt(kMaxAbsZ) + ", " + fmt(kMaxAbsZ) + "] (m, up), got " +
+                                fmt(initial_z));
+  if (!(std::isfinite(heading_offset) && std::abs(heading_offset) <= 2.0 * kPi))
+    throw std::invalid_argument("heading_offset must be in [-2 pi, 2 pi] (rad), got " + fmt(heading_offset));
+  require_positive_at_most(fix_rejection_threshold, kMaxRejectionThreshold, "fix_rejection_threshold",
+                           "standard deviations");
+  if (fix_recovery_count < 0 || fix_recovery_count > kMaxRecoveryCount)
+    throw std::invalid_argument("fix_recovery_count must be in [0, " + std::to_string(kMaxRecoveryCount) +
+                                "] (0: never recover), got " + std::to_string(fix_recovery_count));
+  require_non_negative_at_most(fix_delay_window_s, kMaxFixDelayWindowS, "fix_delay_window_s", "s");
+  require_non_negative_at_most(grid_process_noise, kMaxProcessNoise, "grid_process_noise", "m^2/s");
+  require_positive_at_most(default_depth_std, kMaxDepthStd, "default_depth_std", "m");
+  if (modules.size() > static_cast<std::size_t>(kMaxModules))
+    throw std::invalid_argument("modules: at most " + std::to_string(kMaxModules) + " grid modules, got " +
+                                std::to_string(modules.size()));
   if (!modules.empty()) {
     module_set().validate();
   } else {
@@ -72,16 +82,21 @@ void EstimatorParams::validate() const {
   // Several modules: their cells are numbered one module after the other (module 0 first).
   int cells = 0;
   for (const ModuleSpec& m : module_set().modules) cells += m.nx * m.ny;
+  if (record_cells.size() > static_cast<std::size_t>(cells))
+    throw std::invalid_argument("record_cells: at most " + std::to_string(cells) + " cells (nx * ny per module), got " +
+                                std::to_string(record_cells.size()));
   for (int cell : record_cells)
     if (cell < 0 || cell >= cells)
       throw std::invalid_argument("record_cells: cell " + std::to_string(cell) + " is outside [0, " +
                                   std::to_string(cells) + ") (nx * ny per module, modules one after the other)");
-  require_positive(fusion_params.heading_offset_std, "heading_offset_std", "rad");
-  require_non_negative(fusion_params.heading_offset_random_walk, "heading_offset_random_walk", "rad/sqrt(s)");
-  require_non_negative(fusion_params.dvl_scale_random_walk, "dvl_scale_random_walk", "1/sqrt(s)");
-  if (!initial_position.allFinite())
-    throw std::invalid_argument("initial_position must be 2 finite numbers (m), got (" + fmt(initial_position.x()) +
-                                ", " + fmt(initial_position.y()) + ")");
+  require_positive_at_most(fusion_params.heading_offset_std, kPi, "heading_offset_std", "rad");
+  require_non_negative_at_most(fusion_params.heading_offset_random_walk, 1.0, "heading_offset_random_walk",
+                               "rad/sqrt(s)");
+  require_non_negative_at_most(fusion_params.dvl_scale_random_walk, 1.0, "dvl_scale_random_walk", "1/sqrt(s)");
+  if (!(initial_position.allFinite() && initial_position.cwiseAbs().maxCoeff() <= kMaxFixPositionM))
+    throw std::invalid_argument("initial_position must be 2 numbers in [-" + fmt(kMaxFixPositionM) + ", " +
+                                fmt(kMaxFixPositionM) + "] (m, ENU), got (" + fmt(initial_position.x()) + ", " +
+                                fmt(initial_position.y()) + ")");
   // The longest interval the estimator integrates moves the vehicle at most max_speed_mps *
   // max_gap_s: the network must be able to take it in sub-steps of max_shift.
   double finest_alpha = 0.0;  // the finest module takes the most sub-steps

@@ -21,12 +21,26 @@ const EstimatorParams& validated(const EstimatorParams& p) {
   return p;
 }
 
-// A fix's horizontal covariance is usable: finite, symmetric, positive definite.
+// A fix is usable: finite, |x|, |y| <= kMaxFixPositionM, its horizontal covariance symmetric,
+// positive definite, with variances <= kMaxFixPositionM^2 (docs/model.md, eq. 105).
 bool usable_fix(const PositionFix& f) {
+  constexpr double kMax = EstimatorParams::kMaxFixPositionM;
   if (!std::isfinite(f.t) || !f.position.head<2>().allFinite()) return false;
+  if (f.position.head<2>().cwiseAbs().maxCoeff() > kMax) return false;
   const Eigen::Matrix2d C = f.cov.topLeftCorner<2, 2>();
   if (!C.allFinite() || std::abs(C(0, 1) - C(1, 0)) > 1e-9 * std::max(C(0, 0), C(1, 1))) return false;
+  if (std::max(C(0, 0), C(1, 1)) > kMax * kMax) return false;
   return C(0, 0) > 0.0 && C(1, 1) > 0.0 && C(0, 0) * C(1, 1) - C(0, 1) * C(1, 0) > 0.0;
+}
+
+// The fix covariance with its smallest eigenvalue floored at kMinFixStdM^2 (eq. 105).
+Eigen::Matrix2d floored_fix_covariance(const Eigen::Matrix2d& C) {
+  constexpr double kFloor = EstimatorParams::kMinFixStdM * EstimatorParams::kMinFixStdM;
+  const Eigen::Matrix2d R = 0.5 * (C + C.transpose());
+  const double mean = 0.5 * (R(0, 0) + R(1, 1));
+  const double half_diff = 0.5 * (R(0, 0) - R(1, 1));
+  const double smallest = mean - std::sqrt(half_diff * half_diff + R(0, 1) * R(0, 1));
+  return smallest >= kFloor ? R : Eigen::Matrix2d(R + Eigen::Matrix2d::Identity() * (kFloor - smallest));
 }
 
 template <class Queue, class Sample>
@@ -289,7 +303,7 @@ void StreamingEstimator::apply_fix(const PositionFix& fix, bool late) {
   record.late = late;
   record.revision = revision_;
   const Eigen::Vector2d z = fix.position.head<2>();
-  const Eigen::Matrix2d R = 0.5 * (fix.cov.topLeftCorner<2, 2>() + fix.cov.topLeftCorner<2, 2>().transpose());
+  const Eigen::Matrix2d R = floored_fix_covariance(fix.cov.topLeftCorner<2, 2>());
   const double ahead_time = core_.last_interval_end ? fix.t - *core_.last_interval_end : 0.0;
   auto count = [](FixDecision d, std::size_t& accepted, std::size_t& rejected, std::size_t& recovered) {
     if (d == FixDecision::kAccepted) ++accepted;

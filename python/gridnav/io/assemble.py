@@ -158,6 +158,25 @@ def _assemble_fixes(streams: list, report: dict) -> Optional[PositionFixes]:
                          arrival=np.concatenate([p[4] for p in parts])[merged])
 
 
+def _check_fix_clock(t_fix: np.ndarray, t_dvl: np.ndarray, report: dict) -> None:
+    """fixes_outside_dvl_span (how many fixes are stamped before the first or after the last DVL
+    sample); a warning when none lies inside: the fixes are on another clock (Unix time against
+    time since boot, another unit), and the estimators would take none of them."""
+    t0, t1 = float(t_dvl[0]), float(t_dvl[-1])
+    outside = (t_fix < t0) | (t_fix > t1)
+    report["fixes_outside_dvl_span"] = int(np.count_nonzero(outside))
+    if np.all(outside):
+        offset = float(np.median(t_fix)) - 0.5 * (t0 + t1)
+        report.setdefault("warnings", []).append(
+            f"none of the {t_fix.size} position fixes lies inside the DVL's time span [{t0:.3f}, {t1:.3f}] s (they "
+            f"span [{float(t_fix[0]):.3f}, {float(t_fix[-1]):.3f}] s, {offset:+.6g} s from it): they are on another "
+            "clock (e.g. Unix time against time since boot, or another unit) and no estimator takes them")
+    elif np.any(outside):
+        report.setdefault("notes", []).append(
+            f"{int(np.count_nonzero(outside))} of {t_fix.size} position fixes are stamped outside the DVL's time span "
+            f"[{t0:.3f}, {t1:.3f}] s; those more than max_gap_s outside it are fed to no estimator")
+
+
 def assemble_log(dvl: dict, imu: dict, truth: Optional[dict], name: str, report: dict,
                  dvl_gap_threshold: Optional[float] = None,
                  imu_gap_threshold: Optional[float] = None, *,
@@ -212,6 +231,8 @@ def assemble_log(dvl: dict, imu: dict, truth: Optional[dict], name: str, report:
                                 v_body=np.asarray(truth["v_body"], float).reshape(-1, 2)[order])
 
     fix_samples = _assemble_fixes(fixes, report) if fixes is not None else None
+    if fix_samples is not None and len(dvl_samples.t):
+        _check_fix_clock(fix_samples.t, dvl_samples.t, report)
     depth_samples = None
     if depth is not None:
         order = _clean("depth", depth["t"], report, None)

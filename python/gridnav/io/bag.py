@@ -428,7 +428,40 @@ def check_datum(datum) -> Optional[Tuple[float, float, float]]:
         raise ValueError(f"datum latitude must lie in [-90, 90] deg, got {values[0]:g} (LAT comes first)")
     if not -180.0 <= values[1] < 360.0:
         raise ValueError(f"datum longitude must lie in [-180, 360) deg, got {values[1]:g}")
+    if abs(values[2]) > DATUM_MAX_ALTITUDE_M:
+        raise ValueError(f"datum altitude must lie in [-{DATUM_MAX_ALTITUDE_M:g}, {DATUM_MAX_ALTITUDE_M:g}] m "
+                         f"(ALT comes third, in metres), got {values[2]:g}")
     return values
+
+
+#: m: a datum altitude outside this range (the deepest ocean trench to above the highest summit)
+#: is warned about; beyond DATUM_MAX_ALTITUDE_M it is refused (no point of the Earth is there).
+DATUM_PLAUSIBLE_ALTITUDE_M = (-11000.0, 9000.0)
+DATUM_MAX_ALTITUDE_M = 2.0e7
+#: m: NavSatFix fixes whose median horizontal distance from a given --datum exceeds this are
+#: warned about: a local ENU frame about a datum holds a region of tens of km (beyond it the
+#: tangent plane leaves the Earth's surface by d^2 / 2R: 785 m at 100 km).
+DATUM_MAX_DISTANCE_M = 100e3
+
+
+def datum_warnings(datum, xyz) -> list:
+    """Warnings for a user-given datum (lat, lon, alt): an altitude outside
+    DATUM_PLAUSIBLE_ALTITUDE_M, or NavSatFix fixes (xyz (k, 3) ENU about it) whose median
+    horizontal distance from it exceeds DATUM_MAX_DISTANCE_M."""
+    out = []
+    lo, hi = DATUM_PLAUSIBLE_ALTITUDE_M
+    if not lo <= datum[2] <= hi:
+        out.append(f"--datum altitude {datum[2]:g} m is outside [{lo:g}, {hi:g}] m (the deepest ocean to above "
+                   "the highest summit): check its third value (metres above the WGS84 ellipsoid)")
+    xy = np.asarray(xyz, dtype=float).reshape(-1, 3)[:, :2]
+    xy = xy[np.all(np.isfinite(xy), axis=1)]
+    if len(xy):
+        d = float(np.median(np.hypot(xy[:, 0], xy[:, 1])))
+        if d > DATUM_MAX_DISTANCE_M:
+            out.append(f"the NavSatFix fixes lie {d / 1000:.0f} km from --datum {datum[0]:g},{datum[1]:g} (median): "
+                       f"more than {DATUM_MAX_DISTANCE_M / 1000:g} km, farther than a local ENU frame about a datum "
+                       "holds; check --datum (LAT first, then LON)")
+    return out
 
 
 def check_depth_parameters(water_density: float, atmospheric_pressure: float) -> Tuple[float, float]:
@@ -625,6 +658,10 @@ def read_bag(path, dvl_topic: Optional[str] = None, imu_topic: Optional[str] = N
         if datum is not None and navsat:
             report["datum"] = {"lat_deg": datum[0], "lon_deg": datum[1], "alt_m": datum[2],
                                "from": datum_from}
+            if datum_from == "--datum":
+                navsat_xyz = [f["xyz"] for f in fixes if f["fix_source"] in navsat]
+                report.setdefault("warnings", []).extend(
+                    datum_warnings(datum, np.concatenate(navsat_xyz) if navsat_xyz else np.zeros((0, 3))))
             if datum_from == "first fix" and len(navsat) < len(chosen["fixes"]):
                 report.setdefault("warnings", []).append(
                     f"fixes from NavSatFix ({', '.join(navsat)}) and from poses "

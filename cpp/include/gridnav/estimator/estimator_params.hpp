@@ -15,6 +15,27 @@
 namespace gridnav {
 
 struct EstimatorParams {
+  // Upper bounds checked by validate() (docs/model.md, section 23): each keeps the squares of a
+  // value finite, or the memory and time a parameter sets proportional to the data.
+  /// m: no position (fix, initial_position, initial_position_std) is farther than this from the
+  /// world origin: half the Earth's circumference, farther than any point on Earth from a datum.
+  static constexpr double kMaxFixPositionM = 2.0e7;
+  /// m: a fix's horizontal standard deviation is floored at this (1 mm, below any positioning
+  /// sensor's): an exact-looking fix (std 1e-15) must not freeze the estimates it anchors.
+  static constexpr double kMinFixStdM = 1.0e-3;
+  static constexpr double kMaxAbsZ = 12000.0;               ///< m: |initial_z| (the deepest ocean is 11 km)
+  static constexpr double kMaxSpeed = 100.0;                ///< m/s: max_speed_mps
+  static constexpr double kMaxSpeedStd = 100.0;             ///< m/s: default_dvl_std, gap_speed_std
+  static constexpr double kMaxYawRateStd = 100.0;           ///< rad/s: default_yaw_rate_std
+  static constexpr double kMaxGapS = 3600.0;                ///< s: max_gap_s
+  static constexpr double kMaxLatencyS = 60.0;              ///< s: max_latency_s, max_imu_gap_s (DVL queue length)
+  static constexpr double kMaxFixDelayWindowS = 60.0;       ///< s: fix_delay_window_s (checkpoints kept)
+  static constexpr double kMaxRejectionThreshold = 1000.0;  ///< standard deviations: fix_rejection_threshold
+  static constexpr int kMaxRecoveryCount = 1000;            ///< fix_recovery_count (rejections kept)
+  static constexpr double kMaxProcessNoise = 1.0e6;         ///< m^2/s: grid_process_noise
+  static constexpr double kMaxDepthStd = 1000.0;            ///< m: default_depth_std
+  static constexpr int kMaxModules = 12;                    ///< grid modules
+
   NetworkParams network;        ///< the grid-cell sheet (network.hpp)
   IntegratorParams integrator;  ///< alpha, beta, gamma, settle_steps, max_shift (path_integrator.hpp)
   bool ekf = true;              ///< run the EKF baseline beside grid cells and dead reckoning

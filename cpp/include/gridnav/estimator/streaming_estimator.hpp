@@ -94,8 +94,10 @@ class StreamingEstimator {
   /// non-finite horizontal velocity or one faster than max_speed_mps is counted and treated as
   /// invalid.
   void add_dvl(const DvlSample& sample);
-  /// A position fix, stamped at its measurement time.  Non-finite values or a horizontal
-  /// covariance that is not positive definite: counted (fixes_invalid) and ignored.
+  /// A position fix, stamped at its measurement time.  Non-finite values, |x| or |y| beyond
+  /// EstimatorParams::kMaxFixPositionM, a horizontal covariance that is not positive definite or
+  /// has a variance beyond kMaxFixPositionM^2: counted (fixes_invalid) and ignored.  A horizontal
+  /// std below kMinFixStdM is floored to it (docs/model.md, eq. 105).
   void add_fix(const PositionFix& fix);
   /// A depth sample.  Non-finite: counted (depth_rejected) and ignored.
   void add_depth(const DepthSample& sample);
