@@ -115,3 +115,61 @@ def test_a_huge_first_fix_covariance_does_not_abort_the_log():
     run = evaluate(_log([0.0, 10.0, 20.0], [0.0, 5.0, 10.0], std=[math.sqrt(1.7e308), 0.1, 0.1]), CONFIG)
     assert run.fix_table()["grid"][0] == "invalid"
     assert _ends(run)["grid"][0] == pytest.approx(SPEED * 99.9, abs=0.3)
+
+
+# --- readers: fixes on another clock, implausible datums ---------------------------------------
+
+def _csv_run(tmp_path, fixes):
+    (tmp_path / "r1_dvl.csv").write_text("time,vx,vy,vz\n" + "\n".join(
+        f"{10 + 0.1 * i:.1f},0.5,0.0,0.0" for i in range(40)) + "\n")
+    (tmp_path / "r1_ahrs.csv").write_text("time,yaw\n" + "\n".join(
+        f"{9.95 + 0.05 * i:.2f},0.0" for i in range(90)) + "\n")
+    (tmp_path / "r1_fixes.csv").write_text(fixes)
+    return tmp_path / "r1_dvl.csv"
+
+
+def test_fixes_on_another_clock_are_warned_about_and_none_is_applied(tmp_path):
+    """Fixes 1.7e9 s before the DVL (Unix time against time since boot): a reader warning (before:
+    all applied at the first DVL sample), and no estimator takes them."""
+    from gridnav.io import load_log
+    log = load_log(_csv_run(tmp_path, "time,x,y\n" + "".join(f"{1.7e9 + t:.1f},{t},0\n" for t in range(4))))
+    assert log.report["fixes_outside_dvl_span"] == 4
+    assert any("none of the 4 position fixes lies inside the DVL's time span" in w and "another clock" in w
+               for w in log.report["warnings"])
+    run = evaluate(log, CONFIG)
+    assert run.fix_table()["status"] == ["outside_log"] * 4
+    assert run.config.initial_position == (0.0, 0.0)
+
+
+def test_a_fix_inside_the_span_is_no_clock_warning(tmp_path):
+    from gridnav.io import load_log
+    log = load_log(_csv_run(tmp_path, "time,x,y\n10.5,1.0,2.0\n30.0,9.0,2.0\n"))
+    assert log.report["fixes_outside_dvl_span"] == 1
+    assert not any("another clock" in w for w in log.report["warnings"])
+    assert any("1 of 2 position fixes are stamped outside" in n for n in log.report["notes"])
+
+
+def _gps_bag(tmp_path, lat, lon):
+    from test_fixes_io import T0, base_entries, navsat, write_raw_bag
+    entries = base_entries() + [("/gps/fix", navsat(T0 + t, lat, lon + 1e-5 * t), None) for t in (1.0, 2.0, 3.0)]
+    return write_raw_bag(tmp_path / "gps.bag", entries)
+
+
+@pytest.mark.parametrize("datum, expected", [
+    ((47.6062, -122.349, 1e5), "--datum altitude 100000 m is outside [-11000, 9000] m"),
+    ((40.0, -122.349, 0.0), "km from --datum 40,-122.349 (median): more than 100 km"),
+])
+def test_an_implausible_datum_is_a_reader_warning(tmp_path, datum, expected):
+    """A --datum far from the NavSatFix fixes (thousands of km) or with an absurd altitude: a
+    warning (--strict: exit 3); before, none."""
+    from gridnav.io import read_bag
+    log = read_bag(_gps_bag(tmp_path, 47.6062, -122.349), fix_topics=["/gps/fix"], fix_std=3.0, datum=datum)
+    assert any(expected in w for w in log.report["warnings"]), log.report["warnings"]
+    near = read_bag(tmp_path / "gps.bag", fix_topics=["/gps/fix"], fix_std=3.0, datum=(47.6062, -122.349, 10.0))
+    assert not any("datum" in w for w in near.report["warnings"])
+
+
+def test_a_datum_altitude_beyond_the_earth_is_refused():
+    from gridnav.io.bag import check_datum
+    with pytest.raises(ValueError, match=r"datum altitude must lie in \[-2e\+07, 2e\+07\] m"):
+        check_datum((47.6, -122.3, 1e300))

@@ -116,8 +116,8 @@ publisher_queue_size: 100
 # the same defaults there and here).
 estimator:
   # -- grid-cell network (twisted torus)
-  nx: 30                 # cells along x (even integer >= 4)
-  ny: 30                 # cells along y
+  nx: 30                 # cells along x (even integer >= 4; nx * ny <= 262144, 4096 with method dense)
+  ny: 30                 # cells along y (>= 4)
   # Recurrent weights w(d) = I exp(-d^2 / sigma^2) - T, d = distance on the sheet.
   I: 0.3                 # weight intensity (dimensionless)
   T: 0.05                # weight shift, the inhibition (dimensionless)
@@ -127,12 +127,12 @@ estimator:
   method: fft            # recurrent product: fft | dense (same result, dense is O(N^2))
   seed: 0                # seed of the initial activity noise (integer)
   # -- path integrator
-  alpha: 1.0             # velocity gain: sheet units per metre travelled
+  alpha: 1.0             # velocity gain: sheet units per metre travelled, in [1e-6, 1000]
   beta: 0.0              # rotation of the velocity input on the sheet (rad)
   # gamma: 1.0           # metres per sheet unit when decoding; absent = 1 / alpha
-  settle_steps: 300      # zero-velocity network steps at start-up to form the single bump (at least)
-  settle_tolerance: 1.0e-12  # sheet units per step: settling goes on until the bump stops creeping (0: exactly settle_steps)
-  max_settle_steps: 50000    # give up (the node does not start) if not settled after this many steps
+  settle_steps: 300      # zero-velocity network steps at start-up to form the single bump (at least; <= 1e6)
+  settle_tolerance: 1.0e-12  # sheet units per step, 0 or in [1e-15, 1]: settling goes on until the bump stops creeping (0: exactly settle_steps)
+  max_settle_steps: 50000    # give up (the node does not start) if not settled after this many steps (<= 1e6)
   max_shift: 0.1         # largest sheet shift per network step (sheet units); a longer
                          # input is split into equal sub-steps
   # -- EKF baseline (robot_localization's planar omnidirectional model)
@@ -144,56 +144,56 @@ estimator:
   # initial_estimate_covariance: absent = 1e-9 on the diagonal (robot_localization's template).
   # initial_estimate_covariance: [1.0e-9, 1.0e-9, 1.0e-9, 1.0e-9, 1.0e-9, 1.0e-9]
   # -- sensor noise used where a message carries none
-  default_dvl_std: 0.02  # m/s; also replaces an unknown DVL covariance (TwistStamped,
+  default_dvl_std: 0.02  # m/s, in (0, 100]; also replaces an unknown DVL covariance (TwistStamped,
                          # all-zero or -1 covariance, A50 fom <= 0)
-  default_yaw_std: 0.017453292519943295     # rad (1 deg), IMU yaw; also ~grid/odom yaw variance
-  default_yaw_rate_std: 0.008726646259971648  # rad/s (0.5 deg/s), IMU yaw rate
+  default_yaw_std: 0.017453292519943295     # rad (1 deg), in (0, pi], IMU yaw; also ~grid/odom yaw variance
+  default_yaw_rate_std: 0.008726646259971648  # rad/s (0.5 deg/s), in (0, 100], IMU yaw rate
   use_yaw_rate: true     # feed the gyro z rate to the EKF
-  max_speed_mps: 5.0     # m/s; a DVL sample faster than this is implausible and treated as invalid
+  max_speed_mps: 5.0     # m/s, in (0, 100]; a DVL sample faster than this is implausible and treated as invalid
   # -- uncertainty published with the grid-cell estimate (on top of the sensors' white noise)
-  heading_bias_std: 0.03490658503988659  # rad (2 deg), constant heading error (AHRS bias, DVL yaw mount)
-  dvl_scale_std: 0.01    # relative DVL scale-factor error (1 %)
+  heading_bias_std: 0.03490658503988659  # rad (2 deg), in [0, pi], constant heading error (AHRS bias, DVL yaw mount)
+  dvl_scale_std: 0.01    # relative DVL scale-factor error (1 %), in [0, 1]
   # -- timing (s, of header stamps)
   max_gap_s: 5.0         # the last valid DVL velocity is held (over invalid pings and missing
-                         # samples) for at most this long (s); beyond it the motion is unknown:
+                         # samples) for at most this long (s, in (0, 3600]); beyond it the motion is unknown:
                          # a gap, over which grid cells, dead reckoning and the EKF hold their
                          # positions and grow their covariances (counted, reported)
-  gap_speed_std: 0.5     # speed uncertainty over a gap (m/s): covariances grow by (this * tau)^2
-  max_imu_gap_s: 0.5     # no heading is interpolated across a longer IMU gap
+  gap_speed_std: 0.5     # speed uncertainty over a gap (m/s, in (0, 100]): covariances grow by (this * tau)^2
+  max_imu_gap_s: 0.5     # no heading is interpolated across a longer IMU gap (s, in (0, 60])
   max_latency_s: 0.5     # a DVL sample still waiting for heading when a sample this much newer
                          # arrives is dropped (counted); raise it if the IMU arrives late;
-                         # must be >= max_imu_gap_s
-  initial_position: [0.0, 0.0]   # m, ENU, the start of every estimate
-  initial_position_std: 0.0      # m per axis: how well the start is known (0: exactly)
-  initial_z: 0.0                 # m, up: z before the first depth sample
+                         # must be >= max_imu_gap_s and <= 60 s
+  initial_position: [0.0, 0.0]   # m, ENU, the start of every estimate (|x|, |y| <= 2e7)
+  initial_position_std: 0.0      # m per axis: how well the start is known (0: exactly), in [0, 2e7]
+  initial_z: 0.0                 # m, up: z before the first depth sample, in [-12000, 12000]
   # -- attitude
   attitude: auto         # auto: rotate the DVL velocity with roll and pitch where the IMU gives
                          # them (robot_localization, COLA2); yaw: by yaw alone (the paper)
-  heading_offset: 0.0    # rad, a known offset added to every IMU yaw (declination, mounting)
+  heading_offset: 0.0    # rad, in [-2 pi, 2 pi], a known offset added to every IMU yaw (declination, mounting)
   # -- absolute fixes (USBL, GPS) and depth: every estimator but dead reckoning takes fixes
-  fix_rejection_threshold: 3.717  # Mahalanobis gate, standard deviations (robot_localization's
+  fix_rejection_threshold: 3.717  # Mahalanobis gate, standard deviations, in (0, 1000] (robot_localization's
                          # pose0_rejection_threshold); 3.717 = chi-square 2 dof 99.9 %
   fix_recovery_count: 5  # successive rejections that agree with each other re-localize a drifted
-                         # estimate to the fix (0: never)
-  grid_process_noise: 0.05  # m^2/s: the grid estimate's covariance growth between fixes beyond its
+                         # estimate to the fix (0: never), in [0, 1000]
+  grid_process_noise: 0.05  # m^2/s, in [0, 1e6]: the grid estimate's covariance growth between fixes beyond its
                          # dead-reckoning model once a fix anchored it (as the EKF's x, y)
-  fix_delay_window_s: 3.0  # s of history kept: a fix that arrives late (acoustic: up to ~2 s) is
+  fix_delay_window_s: 3.0  # s of history kept, in [0, 60] (memory): a fix that arrives late (acoustic: up to ~2 s) is
                          # applied at its measurement time by re-running it
-  default_depth_std: 0.02  # m, depth std where the message has none (Bar30 class)
+  default_depth_std: 0.02  # m, depth std where the message has none (Bar30 class), in (0, 1000]
   # -- grid-Kalman fusion: an error-state filter around a grid network, estimating the heading
   #    offset and the DVL scale error from the fixes (publishes ~fusion/odom)
   fusion: true
-  heading_offset_std: 0.5235987755982988  # rad (30 deg), prior std of the heading offset: unknown
-  heading_offset_random_walk: 0.0017453292519943296  # rad/sqrt(s) (0.1 deg), AHRS bias drift
-  dvl_scale_random_walk: 0.0  # 1/sqrt(s); the scale's prior std is dvl_scale_std
+  heading_offset_std: 0.5235987755982988  # rad (30 deg), in (0, pi], prior std of the heading offset: unknown
+  heading_offset_random_walk: 0.0017453292519943296  # rad/sqrt(s) (0.1 deg), in [0, 1], AHRS bias drift
+  dvl_scale_random_walk: 0.0  # 1/sqrt(s), in [0, 1]; the scale's prior std is dvl_scale_std
   record_cells: []       # flat cell indices (iy * nx + ix) whose activity every output carries;
-                         # several modules: module m's cell j is m * nx * ny + j
+                         # several modules: module m's cell j is m * nx * ny + j; at most all cells
   # -- several grid modules (Fiete et al. 2008; Stensola et al. 2012): position from phases alone
-  modules: 1             # 1: the paper's single module (integrated position); M > 1: M modules,
+  modules: 1             # 1: the paper's single module (integrated position); M > 1 (<= 12): M modules,
                          # spacings 1/alpha * module_ratio^m; or a list of spacings in metres
   module_ratio: 1.4142135623730951  # spacing ratio of successive modules (Stensola et al.: ~1.42)
   module_orientation_step: 0.12217304763960307  # rad (7 deg), orientation step between modules
   phase_tolerance: 0.05  # sheet units: largest phase residual a decoded position may leave
-  decode_range_m: 500.0  # m, side of the square the global phase decoder searches
+  decode_range_m: 500.0  # m, side of the square the global phase decoder searches (<= 1000 coarsest spacings)
   module_feedback: true  # re-anchor every module to the decoded position (error correction)
-  noise_std: 0.0         # neural noise per step, as a fraction of the mean activity (0: none)
+  noise_std: 0.0         # neural noise per step, as a fraction of the mean activity (0: none), in [0, 1]
