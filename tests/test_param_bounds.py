@@ -32,6 +32,9 @@ BASE = dict(nx=16, ny=16)
     (dict(initial_z=1e308), r"initial_z must be in \[-12000, 12000\]"),
     (dict(default_dvl_std=1e200), r"default_dvl_std must be in \(0, 100\]"),
     (dict(heading_offset=1e300), r"heading_offset must be in \[-2 pi, 2 pi\]"),
+    # before: accepted, and the EKF ignored every fix and velocity (ended at 0 m of a 50 m run)
+    (dict(process_noise_covariance=[1e300] * 6), r"process_noise_covariance\[0, 0\] = \S+e\+300 must be <= 1e\+06"),
+    (dict(initial_estimate_covariance=[1e16] * 6), r"initial_estimate_covariance\[0, 0\] = \S+ must be <= 1e\+15"),
 ])
 def test_out_of_range_parameters_are_refused_with_name_and_range(values, message):
     with pytest.raises(ValueError, match=message):

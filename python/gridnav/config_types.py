@@ -38,7 +38,7 @@ FIELD_TYPES = {
     "max_speed_mps": ("float", "a number in (0, 100] (m/s)"), "max_gap_s": ("float", "a number in (0, 3600] (s)"),
     "max_imu_gap_s": ("float", "a number in (0, 60] (s)"),
     "max_latency_s": ("float", "a number in [max_imu_gap_s, 60] (s)"),
-    "initial_position": ("xy", "2 numbers x, y in [-2e7, 2e7] (m, ENU)"),
+    "initial_position": ("xy", "2 finite numbers x, y (m, ENU; each in [-2e7, 2e7])"),
     "settle_tolerance": ("float", "0 or a number in [1e-15, 1] (sheet units per step; 0 = exactly settle_steps)"),
     "max_settle_steps": ("int", "an integer in [settle_steps, 1000000]"),
     "gap_speed_std": ("float", "a number in (0, 100] (m/s)"),

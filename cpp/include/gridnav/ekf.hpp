@@ -101,6 +101,10 @@ struct EkfParams {
   static Matrix6d default_process_noise_covariance();
   static Matrix6d default_initial_estimate_covariance();
 
+  /// Bounds of validate() on the diagonals: process noise (per s) and initial covariance (the
+  /// latter above (2e7 m)^2, the largest initial_position_std^2 the estimator puts there).
+  static constexpr double kMaxProcessNoise = 1.0e6, kMaxInitialCovariance = 1.0e15;
+
   /// Throws std::invalid_argument naming the first invalid parameter and the accepted range.
   void validate() const;
 };
