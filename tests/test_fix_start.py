@@ -108,6 +108,8 @@ def test_implausible_fix_positions_are_invalid_not_recovered_to():
     far = np.asarray(table["x"]) > 1e7
     assert set(np.asarray(table["grid"], dtype=object)[far]) == {"invalid"}
     assert run.result.stats["fixes_invalid"] == int(far.sum())
+    from gridnav.experiment import _stats_notes
+    assert any(f"{int(far.sum())} fixes were invalid" in n for n in _stats_notes(run))
 
 
 def test_a_huge_first_fix_covariance_does_not_abort_the_log():

@@ -145,13 +145,13 @@ void EkfParams::validate() const {
   // filter silently ignores its inputs.
   for (int i = 0; i < 6; ++i) {
     if (process_noise_covariance(i, i) > kMaxProcessNoise)
-      throw bad("EkfParams", "process_noise_covariance[" + std::to_string(i) + ", " + std::to_string(i) + "] = " +
-                                 fmt(process_noise_covariance(i, i), kExactDigits) + " must be <= " +
-                                 fmt(kMaxProcessNoise) + " (state units^2 per s)");
+      throw bad("EkfParams", "process_noise_covariance[" + std::to_string(i) + ", " + std::to_string(i) +
+                                 "] = " + fmt(process_noise_covariance(i, i), kExactDigits) +
+                                 " must be <= " + fmt(kMaxProcessNoise) + " (state units^2 per s)");
     if (initial_estimate_covariance(i, i) > kMaxInitialCovariance)
-      throw bad("EkfParams", "initial_estimate_covariance[" + std::to_string(i) + ", " + std::to_string(i) + "] = " +
-                                 fmt(initial_estimate_covariance(i, i), kExactDigits) + " must be <= " +
-                                 fmt(kMaxInitialCovariance) + " (state units^2)");
+      throw bad("EkfParams", "initial_estimate_covariance[" + std::to_string(i) + ", " + std::to_string(i) +
+                                 "] = " + fmt(initial_estimate_covariance(i, i), kExactDigits) +
+                                 " must be <= " + fmt(kMaxInitialCovariance) + " (state units^2)");
   }
   if (initial_state && !initial_state->allFinite()) {
     throw std::invalid_argument("EkfParams: initial_state must be finite, got " +

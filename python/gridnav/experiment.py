@@ -361,6 +361,11 @@ def _stats_notes(run: RunOutput) -> List[str]:
                      + (f", {outside} stamped outside the log's DVL span by more than max_gap_s (not fed)"
                         if outside else "") + f"; reference of the metrics: {run.reference or 'none'}.")
         notes += [f"{run.name}: {line}" for line in gf.counts_by_source(run.fix_table())]
+        invalid = int(s.get("fixes_invalid", 0))
+        if invalid:
+            notes.append(f"{run.name}: {invalid} fixes were invalid and taken by no estimator (non-finite, |x| or |y| "
+                         f"beyond {gf.MAX_FIX_POSITION_M:g} m, or a covariance not positive definite or beyond "
+                         f"({gf.MAX_FIX_POSITION_M:g} m)^2; docs/model.md, eq. 105).")
         if run.reference == "withheld fixes":
             far = _far_withheld(run)
             if far:
