@@ -470,6 +470,40 @@ TEST(StreamingEstimator, AllThreeHoldTheirPositionOverAGapAndTheirCovariancesGro
   EXPECT_NEAR(est.gaps()[0].t, 70.005, 1e-9);
 }
 
+TEST(StreamingEstimator, ImplausibleFixesAreInvalidAndAnExactOneIsFloored) {
+  // docs/model.md, eq. 105: |x| beyond kMaxFixPositionM or a variance beyond its square is
+  // refused (counted), a std below kMinFixStdM is floored to it.
+  const Recording r = straight_run(5.0);
+  StreamingEstimator est(small_params());
+  for (const auto& s : r.imu) est.add_imu(s);
+  for (std::size_t i = 0; i < r.dvl.size(); ++i) {
+    est.add_dvl(r.dvl[i]);
+    if (i == 20) {
+      gridnav::PositionFix far;
+      far.t = r.dvl[i].t;
+      far.position = Eigen::Vector3d(1e200, 0.0, std::nan(""));
+      far.cov = Eigen::Matrix3d::Identity();
+      est.add_fix(far);
+      gridnav::PositionFix vague = far;
+      vague.position.x() = 0.3 * (far.t - r.dvl.front().t);  // on the dead-reckoned path
+      vague.cov = Eigen::Matrix3d::Identity() * 1.7e308;
+      est.add_fix(vague);
+      gridnav::PositionFix exact = vague;
+      exact.cov = Eigen::Matrix3d::Identity() * 1e-30;
+      est.add_fix(exact);
+    }
+  }
+  est.flush();
+  EXPECT_EQ(est.counters().fixes_invalid, 2u);
+  EXPECT_EQ(est.counters().grid_fixes_accepted, 1u);
+  const auto records = est.poll_fixes();
+  ASSERT_EQ(records.size(), 1u);
+  // Right after the exact fix the grid covariance was (1 mm)^2 (plus the growth since), not 1e-30.
+  const Eigen::Matrix2d P = est.position_covariance();
+  const double half_diff = 0.5 * (P(0, 0) - P(1, 1));
+  EXPECT_GT(0.5 * (P(0, 0) + P(1, 1)) - std::sqrt(half_diff * half_diff + P(0, 1) * P(0, 1)), 0.5e-6);
+}
+
 TEST(StreamingEstimator, RejectsInvalidParametersByName) {
   EstimatorParams p = small_params();
   p.max_latency_s = 0.1;  // < max_imu_gap_s
@@ -489,6 +523,14 @@ TEST(StreamingEstimator, RejectsInvalidParametersByName) {
     FAIL() << "expected std::invalid_argument";
   } catch (const std::invalid_argument& e) {
     EXPECT_NE(std::string(e.what()).find("default_dvl_std"), std::string::npos) << e.what();
+  }
+  p = small_params();
+  p.fix_delay_window_s = 1e9;  // upper bounds: memory proportional to the data
+  try {
+    StreamingEstimator e(p);
+    FAIL() << "expected std::invalid_argument";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("fix_delay_window_s must be in [0, 60]"), std::string::npos) << e.what();
   }
 }
 

@@ -89,13 +89,13 @@ TEST(IntegratorParams, GammaZeroSelectsOneOverAlpha) {
   EXPECT_EQ(p.effective_gamma(), 0.25);
   p.gamma = 0.7;
   EXPECT_EQ(p.effective_gamma(), 0.7);
-  for (const double bad : {-1e-300, -0.5, std::numeric_limits<double>::infinity(), std::nan("")}) {
+  for (const double bad : {-1e-300, -0.5, 2e6, std::numeric_limits<double>::infinity(), std::nan("")}) {
     p.gamma = bad;
     try {
       p.validate();
       ADD_FAILURE() << "gamma = " << bad << " accepted";
     } catch (const std::invalid_argument& e) {
-      EXPECT_NE(std::string(e.what()).find("gamma must be finite and >= 0"), std::string::npos) << e.what();
+      EXPECT_NE(std::string(e.what()).find("gamma must be in [0, 1e+06]"), std::string::npos) << e.what();
     }
   }
 }
