@@ -56,7 +56,10 @@ def _parse_sets(items: Optional[List[str]], what: str) -> dict:
     return out
 
 
-def _estimator_config(args):
+def _estimator_config(args, build: bool = True):
+    """The EstimatorConfig of the command line (ValueError naming the parameter); with build, one
+    estimator is built from it too, so that a network that forms no bump is a parameter error
+    now rather than an error of every log (a sweep's fixed part alone is not built)."""
     from .pipeline import EstimatorConfig
     values = {}
     if getattr(args, "params_file", None):
@@ -89,6 +92,8 @@ def _estimator_config(args):
         config = EstimatorConfig.from_dict(values)
     except ValueError as err:  # names the parameter, the value and what is accepted
         raise ValueError(f"--param: {err}") from None
+    if not build:
+        return config
     from .pipeline import StreamingEstimator
     try:  # the network must form its bump with these parameters: said now, not for every log
         StreamingEstimator(config)
@@ -456,7 +461,8 @@ def _fixed_params(args) -> dict:
     """The estimator options of the command line (--param, --no-ekf ...) that differ from the defaults."""
     from .pipeline import EstimatorConfig
     defaults = EstimatorConfig().to_dict()
-    return {k: v for k, v in _estimator_config(args).to_dict().items() if v != defaults[k]}
+    # Not built: the sweep's grid values complete these parameters.
+    return {k: v for k, v in _estimator_config(args, build=False).to_dict().items() if v != defaults[k]}
 
 
 def _reader_from_args(args) -> dict:
