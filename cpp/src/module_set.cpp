@@ -55,8 +55,9 @@ void ModuleSetParams::validate_decoding() const {
   if (!(std::isfinite(decode_range_m) && decode_range_m > 0.0))
     throw std::invalid_argument("decode_range_m must be finite and > 0 (m), got " + fmt(decode_range_m));
   // A search refines every image of the coarsest module's phase in the square: their number
-  // grows as (decode_range_m / coarsest spacing)^2.  Bounded so that a search stays ~1 s (one
-  // module does not decode: no search).
+  // grows as (decode_range_m / coarsest spacing)^2: at the bound 1.15 million, one search 3.1 s
+  // (five modules, 4 km, on a loaded 2-core VM; 0.025 s at the default 500 m).  One
+  // module does not decode: no search.
   double coarsest = 0.0;
   for (const ModuleSpec& s : modules)
     if (std::isfinite(s.alpha) && s.alpha > 0.0) coarsest = std::max(coarsest, 1.0 / s.alpha);
