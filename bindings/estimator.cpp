@@ -101,8 +101,11 @@ py::typing::Dict<py::str, py::int_> counters_dict(const EstimatorCounters& c) {
   d["fusion_fixes_accepted"] = c.fusion_fixes_accepted;
   d["fusion_fixes_rejected"] = c.fusion_fixes_rejected;
   d["fusion_recoveries"] = c.fusion_recoveries;
+  d["fusion_alignments"] = c.fusion_alignments;
   d["depth_received"] = c.depth_received;
   d["depth_rejected"] = c.depth_rejected;
+  d["depth_gated"] = c.depth_gated;
+  d["depth_recoveries"] = c.depth_recoveries;
   d["reruns"] = c.reruns;
   d["module_reanchors"] = c.module_reanchors;
   d["phase_decode_failures"] = c.phase_decode_failures;
@@ -507,6 +510,8 @@ builds one and documents every field).  Validated when the estimator is built.)d
       .def_readwrite("grid_process_noise", &EstimatorParams::grid_process_noise)
       .def_readwrite("fix_delay_window_s", &EstimatorParams::fix_delay_window_s)
       .def_readwrite("default_depth_std", &EstimatorParams::default_depth_std)
+      .def_readwrite("depth_rejection_threshold", &EstimatorParams::depth_rejection_threshold)
+      .def_readwrite("depth_recovery_count", &EstimatorParams::depth_recovery_count)
       .def_readwrite("fusion", &EstimatorParams::fusion)
       .def_readwrite("record_cells", &EstimatorParams::record_cells)
       .def_property(
@@ -534,6 +539,19 @@ builds one and documents every field).  Validated when the estimator is built.)d
           "heading_offset_random_walk",
           [](const EstimatorParams& p) { return p.fusion_params.heading_offset_random_walk; },
           [](EstimatorParams& p, double v) { p.fusion_params.heading_offset_random_walk = v; })
+      .def_property(
+          "heading_offset_random_walk_max",
+          [](const EstimatorParams& p) { return p.fusion_params.heading_offset_random_walk_max; },
+          [](EstimatorParams& p, double v) { p.fusion_params.heading_offset_random_walk_max = v; })
+      .def_property(
+          "align", [](const EstimatorParams& p) { return p.fusion_params.align; },
+          [](EstimatorParams& p, bool v) { p.fusion_params.align = v; })
+      .def_property(
+          "align_heading_std", [](const EstimatorParams& p) { return p.fusion_params.align_heading_std; },
+          [](EstimatorParams& p, double v) { p.fusion_params.align_heading_std = v; })
+      .def_property(
+          "align_scale", [](const EstimatorParams& p) { return p.fusion_params.align_scale; },
+          [](EstimatorParams& p, bool v) { p.fusion_params.align_scale = v; })
       .def_property(
           "dvl_scale_random_walk", [](const EstimatorParams& p) { return p.fusion_params.dvl_scale_random_walk; },
           [](EstimatorParams& p, double v) { p.fusion_params.dvl_scale_random_walk = v; })
@@ -613,7 +631,8 @@ ekf_state (6,) [x, y, yaw, vx, vy, vyaw] and ekf_cov (6, 6), or None when the EK
       .value("NOT_SEEN", FixDecision::kNotSeen, "0: the estimator does not take fixes, or had not started")
       .value("ACCEPTED", FixDecision::kAccepted, "1: passed the Mahalanobis gate and was applied")
       .value("REJECTED", FixDecision::kRejected, "2: failed the gate")
-      .value("RECOVERED", FixDecision::kRecovered, "3: ended a run of consistent rejections: re-localized to it");
+      .value("RECOVERED", FixDecision::kRecovered,
+             "3: ended a run that a rigid motion of the track explains: re-aligned to it");
 
   py::class_<EstimatorCounters>(m, "EstimatorCounters", "Counters of a StreamingEstimator (see as_dict for the names).")
       .def_readonly("imu_received", &EstimatorCounters::imu_received)

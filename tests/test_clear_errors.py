@@ -57,14 +57,16 @@ def test_bad_param_is_named_before_any_log_is_read(tmp_path, capsys, param, expe
     assert "missing.bag" not in err and not out.exists()
 
 
-_INT_FIELDS = ["nx", "ny", "seed", "settle_steps", "max_settle_steps", "fix_recovery_count"]
-_BOOL_FIELDS = ["ekf", "use_yaw_rate", "fusion", "module_feedback"]
+_INT_FIELDS = ["nx", "ny", "seed", "settle_steps", "max_settle_steps", "fix_recovery_count", "depth_recovery_count"]
+_BOOL_FIELDS = ["ekf", "use_yaw_rate", "fusion", "module_feedback", "align", "align_scale"]
 _FLOAT_FIELDS = ["I", "T", "sigma", "tau", "alpha", "beta", "gamma", "max_shift", "default_dvl_std",
                  "default_yaw_std", "default_yaw_rate_std", "heading_bias_std", "dvl_scale_std",
                  "max_speed_mps", "max_gap_s", "max_imu_gap_s", "max_latency_s", "settle_tolerance",
                  "gap_speed_std", "initial_position_std", "initial_z", "heading_offset", "fix_rejection_threshold",
-                 "grid_process_noise", "fix_delay_window_s", "default_depth_std", "heading_offset_std",
-                 "heading_offset_random_walk", "dvl_scale_random_walk", "module_ratio", "module_orientation_step",
+                 "grid_process_noise", "fix_delay_window_s", "default_depth_std", "depth_rejection_threshold",
+                 "heading_offset_std",
+                 "heading_offset_random_walk", "heading_offset_random_walk_max", "align_heading_std",
+                 "dvl_scale_random_walk", "module_ratio", "module_orientation_step",
                  "phase_tolerance", "decode_range_m", "noise_std"]
 
 
@@ -107,6 +109,10 @@ def test_float_fields_reject_strings_and_bools(name, value):
     ({"nx": 31}, "nx must be an even integer >= 4"),           # ranges: the core's own checks
     ({"sigma": 5.0}, "sigma must be in (0, 2]"),
     ({"alpha": 200.0}, "network sub-steps"),
+    ({"heading_offset_random_walk_max": 0.001}, "heading_offset_random_walk_max must be a finite number >= "
+                                                "heading_offset_random_walk"),
+    ({"align_heading_std": 0.0}, "align_heading_std must be a number in (0, pi] (rad), got 0"),
+    ({"align_heading_std": 4.0}, "align_heading_std must be a number in (0, pi] (rad), got 4"),
 ])
 def test_values_and_ranges_are_named(kwargs, expected):
     with pytest.raises(ValueError) as err:
@@ -301,7 +307,9 @@ def test_an_output_folder_of_someone_elses_files_is_refused(bag, tmp_path, capsy
     mine = tmp_path / "bags"
     shutil.copytree(bag.parent, mine)
     assert cli.main(["replay", str(mine / "run.bag"), "-o", str(mine)] + FAST) == 2
-    assert "holds files gridnav did not write (run.bag)" in capsys.readouterr().err
+    assert "holds the input" in capsys.readouterr().err
+    assert cli.main(["replay", str(bag), "-o", str(mine)] + FAST) == 2
+    assert "holds files gridnav did not write (run.bag" in capsys.readouterr().err
     assert (mine / "run.bag").read_bytes() == bag.read_bytes()
 
 

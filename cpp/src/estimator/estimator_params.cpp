@@ -74,6 +74,11 @@ void EstimatorParams::validate() const {
   if (modules.size() > static_cast<std::size_t>(kMaxModules))
     throw std::invalid_argument("modules: at most " + std::to_string(kMaxModules) + " grid modules, got " +
                                 std::to_string(modules.size()));
+  require_positive_at_most(depth_rejection_threshold, kMaxRejectionThreshold, "depth_rejection_threshold",
+                           "standard deviations");
+  if (depth_recovery_count < 0 || depth_recovery_count > kMaxRecoveryCount)
+    throw std::invalid_argument("depth_recovery_count must be in [0, " + std::to_string(kMaxRecoveryCount) +
+                                "] (0: never recover), got " + std::to_string(depth_recovery_count));
   if (!modules.empty()) {
     module_set().validate();
   } else {
@@ -93,6 +98,17 @@ void EstimatorParams::validate() const {
   require_non_negative_at_most(fusion_params.heading_offset_random_walk, 1.0, "heading_offset_random_walk",
                                "rad/sqrt(s)");
   require_non_negative_at_most(fusion_params.dvl_scale_random_walk, 1.0, "dvl_scale_random_walk", "1/sqrt(s)");
+  if (!(std::isfinite(fusion_params.heading_offset_random_walk_max) &&
+        fusion_params.heading_offset_random_walk_max >= fusion_params.heading_offset_random_walk &&
+        fusion_params.heading_offset_random_walk_max <= 1.0))
+    throw std::invalid_argument(
+        "heading_offset_random_walk_max must be a number in [heading_offset_random_walk, 1] = [" +
+        fmt(fusion_params.heading_offset_random_walk) + ", 1] (rad/sqrt(s)), got " +
+        fmt(fusion_params.heading_offset_random_walk_max));
+  if (!(std::isfinite(fusion_params.align_heading_std) && fusion_params.align_heading_std > 0.0 &&
+        fusion_params.align_heading_std <= kPi))
+    throw std::invalid_argument("align_heading_std must be a number in (0, pi] (rad), got " +
+                                fmt(fusion_params.align_heading_std));
   if (!(initial_position.allFinite() && initial_position.cwiseAbs().maxCoeff() <= kMaxFixPositionM))
     throw std::invalid_argument("initial_position must be 2 numbers in [-" + fmt(kMaxFixPositionM) + ", " +
                                 fmt(kMaxFixPositionM) + "] (m, ENU), got (" + fmt(initial_position.x()) + ", " +

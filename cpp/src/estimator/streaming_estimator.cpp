@@ -22,7 +22,7 @@ const EstimatorParams& validated(const EstimatorParams& p) {
 }
 
 // A fix is usable: finite, |x|, |y| <= kMaxFixPositionM, its horizontal covariance symmetric,
-// positive definite, with variances <= kMaxFixPositionM^2 (docs/model.md, eq. 105).
+// positive definite, with variances <= kMaxFixPositionM^2 (docs/model.md, eq. 111).
 bool usable_fix(const PositionFix& f) {
   constexpr double kMax = EstimatorParams::kMaxFixPositionM;
   if (!std::isfinite(f.t) || !f.position.head<2>().allFinite()) return false;
@@ -33,7 +33,7 @@ bool usable_fix(const PositionFix& f) {
   return C(0, 0) > 0.0 && C(1, 1) > 0.0 && C(0, 0) * C(1, 1) - C(0, 1) * C(1, 0) > 0.0;
 }
 
-// The fix covariance with its smallest eigenvalue floored at kMinFixStdM^2 (eq. 105).
+// The fix covariance with its smallest eigenvalue floored at kMinFixStdM^2 (eq. 111).
 Eigen::Matrix2d floored_fix_covariance(const Eigen::Matrix2d& C) {
   constexpr double kFloor = EstimatorParams::kMinFixStdM * EstimatorParams::kMinFixStdM;
   const Eigen::Matrix2d R = 0.5 * (C + C.transpose());
@@ -53,6 +53,8 @@ void insert_by_time(Queue& queue, const Sample& s) {
 
 StreamingEstimator::Core StreamingEstimator::make_core(const EstimatorParams& p) {
   const double initial_var = p.initial_position_std * p.initial_position_std;
+  const VerticalChannel vertical(p.initial_z, p.max_gap_s, p.gap_speed_std, p.depth_rejection_threshold,
+                                 p.depth_recovery_count);
   Core core{HeadingBuffer(p.max_imu_gap_s),
             DvlQueue(),
             VelocityIntegrator(p.max_gap_s),
@@ -60,7 +62,7 @@ StreamingEstimator::Core StreamingEstimator::make_core(const EstimatorParams& p)
             GridCellEstimate(p.module_set(), p.initial_position, initial_var, p.grid_process_noise, p.module_feedback),
             std::nullopt,
             std::nullopt,
-            VerticalChannel(p.initial_z, p.max_gap_s, p.gap_speed_std),
+            vertical,
             FixGate(p.fix_rejection_threshold, p.fix_recovery_count),
             FixGate(p.fix_rejection_threshold, p.fix_recovery_count),
             FixGate(p.fix_rejection_threshold, p.fix_recovery_count),
@@ -206,10 +208,15 @@ void StreamingEstimator::feed_depth(const DepthSample& sample) {
   }
   if (is_late(sample.t)) {
     if (!replaying_) ++core_.counters.fixes_too_old;
-    core_.vertical.add_depth(core_.vertical.time(), sample.depth, depth_variance(sample));
+    count_depth(core_.vertical.add_depth(core_.vertical.time(), sample.depth, depth_variance(sample)));
     return;
   }
   insert_by_time(core_.depth, sample);
+}
+
+void StreamingEstimator::count_depth(DepthDecision decision) {
+  if (decision == DepthDecision::kRejected) ++core_.counters.depth_gated;
+  if (decision == DepthDecision::kRecovered) ++core_.counters.depth_recoveries;
 }
 
 double StreamingEstimator::depth_variance(const DepthSample& s) const {
@@ -287,7 +294,7 @@ void StreamingEstimator::consume_until(double t) {
     } else if (depth_due && t_depth == next) {
       const DepthSample d = core_.depth.front();
       core_.depth.pop_front();
-      core_.vertical.add_depth(d.t, d.depth, depth_variance(d));
+      count_depth(core_.vertical.add_depth(d.t, d.depth, depth_variance(d)));
     } else {
       const PositionFix f = core_.fixes.front();
       core_.fixes.pop_front();
@@ -318,6 +325,7 @@ void StreamingEstimator::apply_fix(const PositionFix& fix, bool late) {
     record.fusion = r.decision;
     record.fusion_mahalanobis = r.mahalanobis;
     count(r.decision, c.fusion_fixes_accepted, c.fusion_fixes_rejected, c.fusion_recoveries);
+    c.fusion_alignments = static_cast<std::size_t>(core_.fusion->alignments());
   }
   {
     const FixGate::Result r =
