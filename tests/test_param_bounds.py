@@ -88,7 +88,11 @@ def test_an_extreme_value_is_refused_up_front_or_runs(name, value):
     except RuntimeError as err:  # the network forms no bump: said when it is built, before any log
         assert "network" in str(err) or "activity" in str(err), name
         return
-    run = evaluate(_short_log(), config)
+    try:
+        run = evaluate(_short_log(), config)
+    except ValueError as err:  # a parameter that does not fit this log, named (max_speed_mps below every speed)
+        assert name in str(err), (name, str(err))
+        return
     for xy in (run.result.grid_xy, run.result.dr_xy, run.result.fusion_xy):
         assert np.all(np.isfinite(xy)), name
 

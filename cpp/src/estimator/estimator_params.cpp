@@ -102,8 +102,8 @@ void EstimatorParams::validate() const {
         fusion_params.heading_offset_random_walk_max >= fusion_params.heading_offset_random_walk &&
         fusion_params.heading_offset_random_walk_max <= 1.0))
     throw std::invalid_argument(
-        "heading_offset_random_walk_max must be a number in [heading_offset_random_walk, 1] = [" +
-        fmt(fusion_params.heading_offset_random_walk) + ", 1] (rad/sqrt(s)), got " +
+        "heading_offset_random_walk_max must be a finite number >= heading_offset_random_walk (" +
+        fmt(fusion_params.heading_offset_random_walk) + " rad/sqrt(s)) and <= 1, got " +
         fmt(fusion_params.heading_offset_random_walk_max));
   if (!(std::isfinite(fusion_params.align_heading_std) && fusion_params.align_heading_std > 0.0 &&
         fusion_params.align_heading_std <= kPi))
