@@ -171,7 +171,7 @@ estimator:
                          # them (robot_localization, COLA2); yaw: by yaw alone (the paper)
   heading_offset: 0.0    # rad, in [-2 pi, 2 pi], a known offset added to every IMU yaw (declination, mounting)
   # -- absolute fixes (USBL, GPS) and depth: every estimator but dead reckoning takes fixes
-  fix_rejection_threshold: 3.717  # Mahalanobis gate, standard deviations, in (0, 1000] (robot_localization's
+  fix_rejection_threshold: 3.717  # Mahalanobis gate, standard deviations, in (0, 1e12] (robot_localization's
                          # pose0_rejection_threshold); 3.717 = chi-square 2 dof 99.9 %
   fix_recovery_count: 5  # successive rejections that agree with each other re-localize a drifted
                          # estimate to the fix (0: never), in [0, 1000]
@@ -180,7 +180,7 @@ estimator:
   fix_delay_window_s: 3.0  # s of history kept, in [0, 60] (memory): a fix that arrives late (acoustic: up to ~2 s) is
                          # applied at its measurement time by re-running it
   default_depth_std: 0.02  # m, depth std where the message has none (Bar30 class), in (0, 1000]
-  depth_rejection_threshold: 5.0  # depth innovation gate, standard deviations, in (0, 1000] (a sample outside
+  depth_rejection_threshold: 5.0  # depth innovation gate, standard deviations, in (0, 1e12] (a sample outside
                          # is not used and counted, "depth input" diagnostics)
   depth_recovery_count: 5  # successive gated depth samples that agree with each other reset z
                          # to the sensor (0: never), in [0, 1000]

@@ -30,7 +30,7 @@ struct EstimatorParams {
   static constexpr double kMaxGapS = 3600.0;                ///< s: max_gap_s
   static constexpr double kMaxLatencyS = 60.0;              ///< s: max_latency_s, max_imu_gap_s (DVL queue length)
   static constexpr double kMaxFixDelayWindowS = 60.0;       ///< s: fix_delay_window_s (checkpoints kept)
-  static constexpr double kMaxRejectionThreshold = 1000.0;  ///< standard deviations: fix_rejection_threshold
+  static constexpr double kMaxRejectionThreshold = 1.0e12;  ///< standard deviations (squares finite; large: gate off)
   static constexpr int kMaxRecoveryCount = 1000;            ///< fix_recovery_count (rejections kept)
   static constexpr double kMaxProcessNoise = 1.0e6;         ///< m^2/s: grid_process_noise
   static constexpr double kMaxDepthStd = 1000.0;            ///< m: default_depth_std
