@@ -2,14 +2,17 @@
 
 Output folder of a run (scenario or replay):
   metrics.json        {"<name>": {"grid": M, "ekf": M, "dead_reckoning": M, ["fusion": M,]
-                                  "grid_vs_dead_reckoning_pct": x}} (see gridnav.metrics)
+                                  ["smoothed": M,] "grid_vs_dead_reckoning_pct": x,
+                                  ["consistency": {"<estimator>": C}]}} (see gridnav.metrics)
   trajectory.csv      t, grid_x, grid_y, ekf_x, ekf_y, dr_x, dr_y[, ref_x, ref_y], fusion_x,
-                      fusion_y, z, gap (s, m; z up; gap 1 inside a DVL gap, else 0)
+                      fusion_y, z, gap (s, m; z up; gap 1 inside a DVL gap, else 0)[, smoothed_x,
+                      smoothed_y], then each estimator's covariance <est>_cov_xx, _xy, _yy (m^2)
   fixes.csv           every position fix of the log (gridnav.fixes), where it has any
   <name>_trajectories.png, <name>_errors.png (or _differences.png), <name>_activity.png,
   <name>_fusion.png (the fusion's heading offset and DVL scale, where it took fixes)
-  grid.tum, ekf.tum, dead_reckoning.tum[, reference.tum]
-                      with tum=True / --tum: TUM trajectories for evo (gridnav.io.tum)
+  grid.tum, ekf.tum, dead_reckoning.tum[, fusion.tum, smoothed.tum, reference.tum]
+                      with tum=True / --tum: TUM trajectories for evo (gridnav.io.tum); the
+                      reference is the truth, or else the withheld fixes
   report.md           metrics table, figures, what was read
 
 The reference of the metrics: the log's truth (simulator, reference topic or file) where it has
@@ -75,6 +78,10 @@ class RunOutput:
     reference: str = ""
     #: The configuration the estimators ran with (the start aligned to the reference or first fix).
     config: Optional[EstimatorConfig] = None
+    #: Which fixes were fed (gridnav.fixes.FixSelection) and, per source and estimator, the
+    #: innovation statistics of the fed fixes (innovation_statistics).
+    selection: Optional[gf.FixSelection] = None
+    innovation: dict = field(default_factory=dict)
 
     def fix_table(self) -> dict:
         """The columns of fixes.csv (gridnav.fixes.fix_table)."""
@@ -125,7 +132,7 @@ def _dead_reckoned_to(log: SensorLog, config: EstimatorConfig, t_fix: float):
 
 def evaluate(log: SensorLog, config: Optional[EstimatorConfig] = None, align_to_reference: bool = True,
              progress: Optional[Callable[[float], None]] = None, n_snapshots: int = 6,
-             fix_period: Optional[float] = None) -> RunOutput:
+             fix_period=None, smooth: bool = False) -> RunOutput:
     """Run the estimators on a log and compute its metrics entry.
 
     With a reference and align_to_reference, the estimators start at the reference position
@@ -135,17 +142,24 @@ def evaluate(log: SensorLog, config: Optional[EstimatorConfig] = None, align_to_
     (:func:`gridnav.fixes.initial_from_fixes`) and the dead reckoning's up to it), unless
     ``config.initial_position`` is not the default (0, 0); fixes stamped outside the DVL span by
     more than max_gap_s are fed to none (``fix_outside``); z starts at the first depth sample
-    unless ``config.initial_z`` is not 0. fix_period (s): feed at most one fix per window of
-    this length and withhold the rest (:mod:`gridnav.fixes`); withheld fixes are the reference when there is
-    no truth."""
+    unless ``config.initial_z`` is not 0. fix_period: which fixes are fed, a
+    :class:`gridnav.fixes.FixSelection` or a ``--fix-period`` value (s, every source thinned on
+    its own windows; or {source: s}): feed at most one fix per window and withhold the rest
+    (:mod:`gridnav.fixes`); withheld fixes are the reference when there is no truth. A source the
+    selection names must be one of the log's fix sources (ValueError). smooth: also the RTS
+    smoother over the fusion (``"smoothed"`` in the entry, where the fusion was fed fixes;
+    :func:`gridnav.pipeline.run_log`). The entry's ``"consistency"`` holds each estimator's NEES
+    and 95 % ellipse coverage against the reference (gridnav.metrics)."""
     import dataclasses
     config = config or EstimatorConfig()
     all_fixes = log.fixes if log.fixes is not None and len(log.fixes) else None
+    selection = gf.as_selection(fix_period)
+    selection.check_sources([] if all_fixes is None else all_fixes.source)
     # Fixes stamped outside the log's DVL span (by more than max_gap_s) are fed to no estimator.
     inside = (gf.inside_log(all_fixes, float(log.dvl.t[0]), float(log.dvl.t[-1]), config.max_gap_s)
               if all_fixes is not None and len(log.dvl) else np.ones(0 if all_fixes is None else len(all_fixes), bool))
     used = np.zeros(len(inside), dtype=bool)
-    used[inside] = gf.thin_fixes(gf.subset_fixes(all_fixes, inside), fix_period)
+    used[inside] = gf.thin_fixes(gf.subset_fixes(all_fixes, inside), selection)
     fed = gf.subset_fixes(all_fixes, used)
     withheld = gf.subset_fixes(all_fixes, inside & ~used)
     if all_fixes is not None and not np.all(used):
@@ -164,7 +178,7 @@ def evaluate(log: SensorLog, config: Optional[EstimatorConfig] = None, align_to_
             if start is None:
                 break
             aligned = EstimatorConfig(**{**config.to_dict(), "initial_position": tuple(start)})
-            result = run_log(log, aligned, n_snapshots=n_snapshots, progress=progress)
+            result = run_log(log, aligned, n_snapshots=n_snapshots, progress=progress, smooth=smooth)
             config = aligned
             if result.t[0] == t_start:
                 break
@@ -184,33 +198,90 @@ def evaluate(log: SensorLog, config: Optional[EstimatorConfig] = None, align_to_
                     "initial_position_std": min(gf.MAX_FIX_POSITION_M,
                                                 max(float(np.sqrt(std ** 2 + dr_var)), config.initial_position_std))})
     if result is None:
-        result = run_log(log, config, n_snapshots=n_snapshots, progress=progress)
+        result = run_log(log, config, n_snapshots=n_snapshots, progress=progress, smooth=smooth)
     fusion = result.fusion_xy if (config.fusion and fed is not None and result.fusion_xy is not None) else None
+    smoothed = result.smoothed_xy if fusion is not None else None
     if has_truth:
         ref = dict(ref_t=log.truth.t, ref_xy=log.truth.xy)
         reference = "truth"
     elif withheld is not None and np.any((withheld.t >= result.t[0]) & (withheld.t <= result.t[-1])):
-        ref = dict(ref_t=withheld.t, ref_xy=withheld.xyz[:, :2], ref_points=True)
+        estimates = {"grid": result.grid_xy, "ekf": result.ekf_xy if config.ekf else result.dr_xy,
+                     "dead_reckoning": result.dr_xy}
+        if fusion is not None:
+            estimates["fusion"] = fusion
+        outliers = gm.flag_reference_outliers(withheld.t, withheld.xyz[:, :2], _fix_std(withheld), estimates,
+                                              result.t, result.dr_xy)
+        ref = dict(ref_t=withheld.t, ref_xy=withheld.xyz[:, :2], ref_points=True, ref_outliers=outliers,
+                   ref_cov=withheld.cov[:, :2, :2])
         reference = "withheld fixes"
     else:
         ref, reference = {}, ""
+    covariances = {"grid": result.grid_cov, "dead_reckoning": result.dr_cov}
+    if config.ekf and result.ekf_cov is not None:
+        covariances["ekf"] = result.ekf_cov[:, :2, :2]
+    if fusion is not None:
+        covariances["fusion"] = result.fusion_cov
+    if smoothed is not None:
+        covariances["smoothed"] = result.smoothed_cov
     summary = gm.RunSummary(
         name=log.name, t=result.t, grid_xy=result.grid_xy,
         ekf_xy=result.ekf_xy if config.ekf else result.dr_xy,
-        dr_xy=result.dr_xy, fusion_xy=fusion, **ref)
+        dr_xy=result.dr_xy, fusion_xy=fusion, smoothed_xy=smoothed, covariances=covariances, **ref)
     entry = gm.summarize_run(summary)
     if not config.ekf:
         entry.pop("ekf", None)
-    return RunOutput(name=log.name, result=result, summary=summary, entry=entry, fixes=all_fixes, config=config,
-                     fix_used=used if all_fixes is not None else None,
-                     fix_outside=~inside if all_fixes is not None else None, reference=reference)
+    out = RunOutput(name=log.name, result=result, summary=summary, entry=entry, fixes=all_fixes, config=config,
+                    fix_used=used if all_fixes is not None else None,
+                    fix_outside=~inside if all_fixes is not None else None, reference=reference, selection=selection)
+    if all_fixes is not None:
+        out.innovation = innovation_statistics(out.fix_table(), config.fix_rejection_threshold)
+    return out
+
+
+def innovation_statistics(table: dict, gate: float) -> dict:
+    """{source: {estimator: {"fixes", "median_mahalanobis", "inside_gate_pct"}}} over the fed fixes
+    of a fixes.csv table (gridnav.fixes.fix_table) that the estimator decided on (a finite
+    Mahalanobis distance): the median distance and the percentage of fixes at or below the gate
+    (fix_rejection_threshold, in standard deviations). Consistent fixes and estimates give a
+    median near 1.18 (the median of a chi distribution with 2 degrees of freedom) and about 99.9 %
+    inside the default gate 3.717; a source far above both disagrees with the estimates (frames,
+    datum, heading offset, or its covariance is too small). Estimators that decided on none of a
+    source's fixes are left out."""
+    out: dict = {}
+    status = np.array(table["status"], dtype=object)
+    src = np.array(table["source"], dtype=object)
+    for source in dict.fromkeys(table["source"]):
+        rows = (src == source) & (status == "used")
+        per = {}
+        for name in gf.ESTIMATORS:
+            d = np.asarray(table[f"{name}_mahalanobis"], dtype=float)[rows] if rows.any() else np.empty(0)
+            d = d[np.isfinite(d)]
+            if d.size:
+                per[name] = {"fixes": int(d.size), "median_mahalanobis": float(np.median(d)),
+                             "inside_gate_pct": 100.0 * float(np.count_nonzero(d <= gate)) / d.size}
+        if per:
+            out[source] = per
+    return out
+
+
+def innovation_lines(stats: Optional[dict]) -> List[str]:
+    """One note per source of :func:`innovation_statistics`."""
+    lines = []
+    for source, per in (stats or {}).items():
+        parts = [f"{name} median {v['median_mahalanobis']:.2f}, {v['inside_gate_pct']:.1f} % inside the gate "
+                 f"({v['fixes']} fixes)" for name, v in per.items()]
+        lines.append(f"innovations of the fixes from {source} (Mahalanobis distance): " + "; ".join(parts))
+    return lines
 
 
 def write_trajectory_csv(path: Path, run: RunOutput, log: SensorLog) -> str:
     """trajectory.csv: t, grid_x, grid_y, ekf_x, ekf_y, dr_x, dr_y[, ref_x, ref_y] (the truth,
     NaN outside its span), then fusion_x, fusion_y (NaN when the fusion is off), z (m, up; NaN
-    where unknown) and gap (1 for rows inside a DVL gap, else 0). Withheld fixes are not
-    interpolated into ref_x, ref_y: they are in fixes.csv."""
+    where unknown) and gap (1 for rows inside a DVL gap, else 0); with the smoother
+    smoothed_x, smoothed_y; then the published position covariance (m^2, world ENU) of each
+    estimator as <key>_cov_xx, <key>_cov_xy, <key>_cov_yy for grid, ekf, dr, fusion[, smoothed]
+    (NaN for an estimator that is off). Withheld fixes are not interpolated into ref_x, ref_y:
+    they are in fixes.csv."""
     r = run.result
     n = len(r.t)
     cols = [r.t, r.grid_xy[:, 0], r.grid_xy[:, 1], r.ekf_xy[:, 0], r.ekf_xy[:, 1], r.dr_xy[:, 0], r.dr_xy[:, 1]]
@@ -227,6 +298,19 @@ def write_trajectory_csv(path: Path, run: RunOutput, log: SensorLog) -> str:
     cols += [fusion[:, 0], fusion[:, 1], z, np.asarray(gap, dtype=float)]
     header += ",fusion_x,fusion_y,z,gap"
     fmt = ["%.9f"] * (len(cols) - 1) + ["%d"]
+    nan_cov = np.full((n, 2, 2), np.nan)
+    covs = [("grid", r.grid_cov), ("ekf", r.ekf_cov[:, :2, :2] if r.ekf_cov is not None else None),
+            ("dr", r.dr_cov), ("fusion", r.fusion_cov)]
+    if r.smoothed_xy is not None:
+        cols += [r.smoothed_xy[:, 0], r.smoothed_xy[:, 1]]
+        header += ",smoothed_x,smoothed_y"
+        fmt += ["%.9f"] * 2
+        covs.append(("smoothed", r.smoothed_cov))
+    for key, cov in covs:
+        cov = cov if cov is not None else nan_cov
+        cols += [cov[:, 0, 0], cov[:, 0, 1], cov[:, 1, 1]]
+        header += f",{key}_cov_xx,{key}_cov_xy,{key}_cov_yy"
+        fmt += ["%.9g"] * 3
     with atomic_path(path) as tmp:  # a failed write leaves any previous file as it was
         np.savetxt(tmp, np.column_stack(cols), delimiter=",", header=header, comments="", fmt=fmt)
     return str(path)
@@ -254,6 +338,8 @@ def write_run_artefacts(out_dir: Path, run: RunOutput, log: SensorLog, tank=None
         estimates["EKF"] = r.ekf_xy
     if run.fusion_ran:
         estimates["grid-Kalman fusion"] = r.fusion_xy
+        if r.smoothed_xy is not None:
+            estimates["smoother"] = r.smoothed_xy
     marks, fix_times = None, None
     if run.fixes is not None:
         table = run.fix_table()
@@ -285,21 +371,25 @@ def write_run_artefacts(out_dir: Path, run: RunOutput, log: SensorLog, tank=None
             t_err = None
         files.append(plots.plot_errors(out_dir / f"{prefix}_errors.png", t_err, errors,
                                        title=f"{run.name}: {errors_title[run.reference]}", fix_times=fix_times,
-                                       clip_spikes=run.reference == "withheld fixes"))
+                                       clip_spikes=run.reference == "withheld fixes", t0=r.t[0]))
     else:
         diffs = {"grid vs dead reckoning": gm.difference_norms(r.grid_xy, r.dr_xy)}
         if r.config is None or r.config.ekf:
             diffs["EKF vs dead reckoning"] = gm.difference_norms(r.ekf_xy, r.dr_xy)
         if run.fusion_ran:
             diffs["fusion vs dead reckoning"] = gm.difference_norms(r.fusion_xy, r.dr_xy)
+            if r.smoothed_xy is not None:
+                diffs["smoother vs dead reckoning"] = gm.difference_norms(r.smoothed_xy, r.dr_xy)
         files.append(plots.plot_differences(out_dir / f"{prefix}_differences.png", r.t, diffs,
-                                            title=f"{run.name}: distance between estimates", fix_times=fix_times))
+                                            title=f"{run.name}: distance between estimates", fix_times=fix_times,
+                                            t0=r.t[0]))
     if run.fusion_ran and r.heading_offset is not None:
         from .sim import true_heading_offset  # the simulated truth of the offset (None for a real log)
         files.append(plots.plot_fusion_states(
             out_dir / f"{prefix}_fusion.png", r.t, r.heading_offset, r.heading_offset_var, r.dvl_scale,
             r.dvl_scale_var, title=f"{run.name}: grid-Kalman fusion estimates (\u00b11 sigma)",
-            fix_times=fix_times, true_heading_offset=true_heading_offset(log, r.t)))
+            fix_times=fix_times, t0=r.t[0], smoothed_heading_offset=r.smoothed_heading_offset,
+            true_heading_offset=true_heading_offset(log, r.t)))
     if r.snapshots:
         times = np.array([s[0] for s in r.snapshots]) - r.t[0]
         acts = np.stack([s[1] for s in r.snapshots])
@@ -316,36 +406,49 @@ def write_run_artefacts(out_dir: Path, run: RunOutput, log: SensorLog, tank=None
     return files
 
 
-#: A withheld fix this many of its own standard deviations from every estimate is noted as a
-#: likely outlier (it stays in the reference: without truth nothing can tell for sure).
-OUTLIER_SIGMA = 5.0
+#: A withheld fix this many of its own standard deviations from every estimate and from its
+#: neighbours is flagged as an outlier of the reference (gridnav.metrics.flag_reference_outliers).
+OUTLIER_SIGMA = gm.OUTLIER_SIGMA
 
 
 def _outside(run: RunOutput) -> np.ndarray:
     return run.fix_outside if run.fix_outside is not None else np.zeros(len(run.fixes), bool)
 
 
-def _far_withheld(run: RunOutput) -> int:
-    """How many withheld fixes inside the run lie more than OUTLIER_SIGMA of their std from every estimate."""
-    r = run.result
-    idx = np.flatnonzero(~run.fix_used & ~_outside(run))
-    t = run.fixes.t[idx]
-    inside = (t >= r.t[0]) & (t <= r.t[-1])
-    idx, t = idx[inside], t[inside]
-    if not idx.size:
-        return 0
-    std = np.sqrt(0.5 * (run.fixes.cov[idx, 0, 0] + run.fixes.cov[idx, 1, 1]))
-    nearest = np.full(idx.size, np.inf)
-    for xy in run.summary.estimates().values():
-        _, err = gm.point_errors(r.t, xy, t, run.fixes.xyz[idx, :2])
-        nearest = np.minimum(nearest, err)
-    return int(np.count_nonzero(nearest > OUTLIER_SIGMA * std))
+def _fix_std(fixes: PositionFixes) -> np.ndarray:
+    """(k,) m: sqrt of the mean horizontal variance of each fix (a tiny floor where unusable)."""
+    var = 0.5 * (fixes.cov[:, 0, 0] + fixes.cov[:, 1, 1])
+    return np.sqrt(np.where(np.isfinite(var) & (var > 0), var, 1e-12))
+
+
+def _plain(value):
+    """value with NumPy scalars as Python numbers, recursively through tuples and lists (so that
+    notes print 1.5, not np.float64(1.5))."""
+    if isinstance(value, np.generic):
+        return value.item()
+    if isinstance(value, np.ndarray):
+        return _plain(value.tolist())
+    if isinstance(value, (tuple, list)):
+        return type(value)(_plain(v) for v in value)
+    return value
 
 
 def config_differences(config: EstimatorConfig) -> List[str]:
-    """'name=value' for every field of config that differs from EstimatorConfig()'s default."""
+    """'name=value' for every field of config that differs from EstimatorConfig()'s default
+    (values as plain Python numbers)."""
     defaults = EstimatorConfig().to_dict()
-    return [f"{k}={v!r}" for k, v in config.to_dict().items() if v != defaults[k]]
+    return [f"{k}={_plain(v)!r}" for k, v in config.to_dict().items() if v != defaults[k]]
+
+
+def write_tum_files(folder: Path, run: RunOutput, log: SensorLog) -> List[str]:
+    """The TUM files of a run (gridnav.io.tum.write_run_tum): every estimator's trajectory
+    (fusion.tum where the fusion took fixes, smoothed.tum where the run was smoothed) and the
+    reference: the truth, or else the withheld fixes (with --fix-period), at their own times."""
+    from .io.tum import write_run_tum
+    withheld = None
+    if run.fixes is not None and run.fix_used is not None and not np.all(run.fix_used):
+        withheld = gf.subset_fixes(run.fixes, ~run.fix_used & ~_outside(run))
+    return write_run_tum(folder, run.result, log.truth, fusion=run.fusion_ran, reference_fixes=withheld)
 
 
 def _stats_notes(run: RunOutput) -> List[str]:
@@ -360,6 +463,8 @@ def _stats_notes(run: RunOutput) -> List[str]:
                      f"the estimators, {withheld} withheld"
                      + (f", {outside} stamped outside the log's DVL span by more than max_gap_s (not fed)"
                         if outside else "") + f"; reference of the metrics: {run.reference or 'none'}.")
+        if run.selection is not None and not run.selection.is_all:
+            notes.append(f"{run.name}: fixes fed: {run.selection.describe()}.")
         notes += [f"{run.name}: {line}" for line in gf.counts_by_source(run.fix_table())]
         invalid = int(s.get("fixes_invalid", 0))
         if invalid:
@@ -367,11 +472,13 @@ def _stats_notes(run: RunOutput) -> List[str]:
                          f"beyond {gf.MAX_FIX_POSITION_M:g} m, or a covariance not positive definite or beyond "
                          f"({gf.MAX_FIX_POSITION_M:g} m)^2; docs/model.md, eq. 111).")
         if run.reference == "withheld fixes":
-            far = _far_withheld(run)
+            far = int(run.entry.get(gm.OUTLIERS_KEY) or 0)
             if far:
-                notes.append(f"{run.name}: {far} withheld fixes lie more than {OUTLIER_SIGMA:g} of their own "
-                             "standard deviations from every estimate (likely outliers, e.g. USBL multipath): "
-                             "they are part of the reference and dominate max_error_m.")
+                notes.append(f"{run.name}: {far} withheld fixes flagged as outliers of the reference (more than "
+                             f"{OUTLIER_SIGMA:g} of their own standard deviations from every estimate and from "
+                             "where their neighbours put them, e.g. USBL multipath): left out of max_error_m "
+                             "(reference_outliers in metrics.json), kept in the other figures.")
+        notes += [f"{run.name}: {line}" for line in innovation_lines(run.innovation)]
     elif run.reference:
         notes.append(f"{run.name}: reference of the metrics: {run.reference}.")
     if run.config is not None:  # last: replay prints the first two notes of each run
@@ -383,15 +490,17 @@ def _stats_notes(run: RunOutput) -> List[str]:
 
 def run_scenario(name_or_path: str, out_dir, seed: Optional[int] = None, overrides: Optional[dict] = None,
                  config: Optional[EstimatorConfig] = None, bag: Optional[str] = None, show_progress: bool = True,
-                 write_metrics: bool = True, animate: bool = False, fix_period: Optional[float] = None,
-                 tum: bool = False) -> RunOutput:
-    """Simulate one scenario, run the estimators (with the scenario's fixes and depth, at most one
-    fix per fix_period s where given), write its artefacts into out_dir (with tum, also each
-    estimator's trajectory and the reference in TUM format, gridnav.io.tum).
+                 write_metrics: bool = True, animate: bool = False, fix_period=None,
+                 tum: bool = False, bag_frames=None, smooth: bool = False) -> RunOutput:
+    """Simulate one scenario, run the estimators (with the scenario's fixes and depth; fix_period:
+    which are fed, as for :func:`evaluate`), write its artefacts into out_dir (with tum, also each
+    estimator's trajectory and the reference in TUM format, gridnav.io.tum; with smooth, the RTS
+    smoother over the fusion too).
 
     out_dir is built as a whole and swapped in at the end (:func:`gridnav.outputs.staged_folder`):
     a failure leaves a previous output there as it was. A bag path inside out_dir is written
-    into the new folder."""
+    into the new folder, in the conventions of bag_frames (a gridnav.io.FrameConfig; default
+    ENU/FLU for every sensor)."""
     from .progress import ProgressBar
     from .sim import load_scenario, simulate
 
@@ -409,15 +518,17 @@ def run_scenario(name_or_path: str, out_dir, seed: Optional[int] = None, overrid
         if bag:
             from .io import write_bag
             bag_path = stage / bag_inside if bag_inside is not None else Path(bag)
-            write_bag(log.shifted(BAG_START_S), bag_path)
+            if bag_frames is None:
+                write_bag(log.shifted(BAG_START_S), bag_path)
+            else:
+                write_bag(log.shifted(BAG_START_S), bag_path, bag_frames)
             files.append(str(bag_path))
         run = evaluate(log, config, progress=ProgressBar(f"estimate {scenario.name}", show_progress),
-                       n_snapshots=60 if animate else 6, fix_period=fix_period)
+                       n_snapshots=60 if animate else 6, fix_period=fix_period, smooth=smooth)
         run.tank = getattr(scenario, "tank", None)
         files += write_run_artefacts(stage, run, log, tank=run.tank, animate=animate)
         if tum:
-            from .io.tum import write_run_tum
-            files += write_run_tum(stage, run.result, log.truth)
+            files += write_tum_files(stage, run, log)
         run.notes = _stats_notes(run)
         if write_metrics:
             doc = {run.name: run.entry}
@@ -468,7 +579,8 @@ def demo(out_dir, seed: int = 1, show_progress: bool = True, scenarios: Sequence
                              animate=animate)
                 for name in scenarios]
         fix_runs = [run_scenario(fix_scenario, stage / fix_scenario, seed=seed, show_progress=show_progress,
-                                 write_metrics=False, animate=animate, fix_period=DEMO_FIX_PERIOD_S)
+                                 write_metrics=False, animate=animate, fix_period=DEMO_FIX_PERIOD_S,
+                                 smooth=True)
                     ] if fix_scenario else []
         doc = {r.name: r.entry for r in runs + fix_runs}
         files = [f for r in runs + fix_runs for f in r.artefacts]
@@ -482,7 +594,8 @@ def demo(out_dir, seed: int = 1, show_progress: bool = True, scenarios: Sequence
             from .sim import load_scenario, simulate
             note = heading_offset_note(run, simulate(load_scenario(run.name), seed=seed))
             notes.append(f"Fix-aided section: {run.name} with one fix per {DEMO_FIX_PERIOD_S:g} s fed and the rest "
-                         "withheld; grid cells, EKF and the grid-Kalman fusion side by side against the truth "
+                         "withheld; grid cells, EKF, the grid-Kalman fusion and the offline RTS smoother over it "
+                         "side by side against the truth "
                          f"({run.name}/{run.name}_trajectories.png, _errors.png), and the fusion's heading offset "
                          f"and DVL scale with the simulated truth of the offset ({run.name}/{run.name}_fusion.png)."
                          + (f" {note}." if note else ""))

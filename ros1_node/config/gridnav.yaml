@@ -72,6 +72,12 @@ frames:
   dvl_mounting: identity
   # Same for the IMU (R_body_imu).
   imu_mounting: identity
+  # Per-sensor conventions, over world/body ("": the shared ones): the DVL's own axes
+  # (frd | flu; a Water Linked A50: frd) and the IMU's WORLD/BODY (ned/frd: ArduSub's raw IMU;
+  # enu/flu: REP-103, as the autopilot's ROS bridge publishes). BlueROV2: dvl_frames: frd,
+  # imu_frames: enu/flu (docs/bluerov2.md).
+  dvl_frames: ""
+  imu_frames: ""
 
 # ---------------------------------------------------------------------------- outputs
 # Frame ids of ~grid/odom, ~ekf/odom and ~fusion/odom (nav_msgs/Odometry): pose in odom_frame,
@@ -189,7 +195,7 @@ estimator:
   fusion: true
   heading_offset_std: 0.5235987755982988  # rad (30 deg), in (0, pi], prior std of the heading offset (align: false)
   heading_offset_random_walk: 0.0017453292519943296  # rad/sqrt(s) (0.1 deg), in [0, 1], AHRS bias drift: the floor
-  heading_offset_random_walk_max: 0.05235987755982988  # rad/sqrt(s) (3 deg), <= 1: the most the random walk is
+  heading_offset_random_walk_max: 0.05235987755982989  # rad/sqrt(s) (3 deg), <= 1: the most the random walk is
                          # raised to by covariance matching on the innovations (a wandering compass);
                          # equal to heading_offset_random_walk: not adapted
   align: true            # start without a heading prior: fixes correct the position only until the

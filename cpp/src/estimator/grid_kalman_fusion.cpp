@@ -80,12 +80,18 @@ void GridKalmanFusion::apply(const VelocityInterval& iv, double heading_var, Gri
   if (own_) {
     own_->apply(v_nominal, iv, heading_var);
   }
-  (void)mirror;  // without an own network the nominal is the mirror's, which moved by itself
+  // without an own network the nominal is the mirror's, which moved by itself
+  record(FusionHistoryStep::Kind::kPredict, position(mirror), F, Q);
 }
 
 void GridKalmanFusion::add_unknown_motion(double variance_m2) {
   P_(0, 0) += variance_m2;
   P_(1, 1) += variance_m2;
+  if (recording_ && variance_m2 > 0.0 && !history_.empty()) {  // a prediction with F = I (position held)
+    Matrix4d Q = Matrix4d::Zero();
+    Q(0, 0) = Q(1, 1) = variance_m2;
+    record(FusionHistoryStep::Kind::kPredict, history_.back().x.head<2>(), Matrix4d::Identity(), Q);
+  }
 }
 
 void GridKalmanFusion::match_innovation(const Eigen::Vector2d& y, const Eigen::Matrix2d& S, double gate2) {
@@ -172,6 +178,8 @@ FixGate::Result GridKalmanFusion::apply_fix(const Eigen::Vector2d& z, const Eige
     pairs_.push_back({raw_ + ahead_time * raw_velocity_, z, R});
     if (pairs_.size() > kMaxPairs) pairs_.erase(pairs_.begin());
     try_alignment();
+    // The position-only update, or the alignment that replaced the state (eqs. 104-106).
+    record(FusionHistoryStep::Kind::kReset, own_->position(), Matrix4d::Identity(), Matrix4d::Zero());
     return result;
   }
   const Eigen::Matrix2d S = P_.topLeftCorner<2, 2>() + R;
@@ -192,6 +200,7 @@ FixGate::Result GridKalmanFusion::apply_fix(const Eigen::Vector2d& z, const Eige
     heading_offset_ += delta(2);
     scale_ += delta(3);
     // The error state is reset to zero; its covariance is kept (the reset's Jacobian is ~I).
+    record(FusionHistoryStep::Kind::kUpdate, own_->position(), Matrix4d::Identity(), Matrix4d::Zero());
   } else if (result.decision == FixDecision::kRecovered) {
     // Re-aligned (eq. 108): the position from the rigid fit of the run, psi_o turned by its rotation.
     own_->move(result.correction);
@@ -206,6 +215,7 @@ FixGate::Result GridKalmanFusion::apply_fix(const Eigen::Vector2d& z, const Eige
       P_(2, 2) = result.rotation_var;
     }
     M_.setZero();
+    record(FusionHistoryStep::Kind::kReset, own_->position(), Matrix4d::Identity(), Matrix4d::Zero());
   }
   return result;
 }
