@@ -57,7 +57,10 @@ def _parse_sets(items: Optional[List[str]], what: str) -> dict:
     return out
 
 
-def _estimator_config(args):
+def _estimator_config(args, build: bool = True):
+    """The EstimatorConfig of the command line (ValueError naming the parameter); with build, one
+    estimator is built from it too, so that a network that forms no bump is a parameter error
+    now rather than an error of every log (a sweep's fixed part alone is not built)."""
     from .pipeline import EstimatorConfig
     values = {}
     if getattr(args, "params_file", None):
@@ -87,9 +90,17 @@ def _estimator_config(args):
             except ValueError:
                 raise ValueError(f"{option} expects 6 comma-separated numbers, got {text!r}") from None
     try:
-        return EstimatorConfig.from_dict(values)
+        config = EstimatorConfig.from_dict(values)
     except ValueError as err:  # names the parameter, the value and what is accepted
         raise ValueError(f"--param: {err}") from None
+    if not build:
+        return config
+    from .pipeline import StreamingEstimator
+    try:  # the network must form its bump with these parameters: said now, not for every log
+        StreamingEstimator(config)
+    except RuntimeError as err:
+        raise ValueError(f"--param: the estimator cannot be built with these parameters: {err}") from None
+    return config
 
 
 def _print_table(doc: dict) -> None:
@@ -550,7 +561,8 @@ def _fixed_params(args) -> dict:
     """The estimator options of the command line (--param, --no-ekf ...) that differ from the defaults."""
     from .pipeline import EstimatorConfig
     defaults = EstimatorConfig().to_dict()
-    return {k: v for k, v in _estimator_config(args).to_dict().items() if v != defaults[k]}
+    # Not built: the sweep's grid values complete these parameters.
+    return {k: v for k, v in _estimator_config(args, build=False).to_dict().items() if v != defaults[k]}
 
 
 def _reader_from_args(args) -> dict:
