@@ -471,7 +471,7 @@ TEST(StreamingEstimator, AllThreeHoldTheirPositionOverAGapAndTheirCovariancesGro
 }
 
 TEST(StreamingEstimator, ImplausibleFixesAreInvalidAndAnExactOneIsFloored) {
-  // docs/model.md, eq. 111: |x| beyond kMaxFixPositionM or a variance beyond its square is
+  // docs/model.md, eq. 117: |x| beyond kMaxFixPositionM or a variance beyond its square is
   // refused (counted), a std below kMinFixStdM is floored to it.
   const Recording r = straight_run(5.0);
   StreamingEstimator est(small_params());

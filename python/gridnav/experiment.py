@@ -21,7 +21,7 @@ times; else none (differences to dead reckoning). The estimators start at the re
 first DVL sample, or, without truth, where the first fix fed to them says they were: anchored at
 the fix's own stamp, the start is the fix minus the dead-reckoned displacement from the first DVL
 sample to that stamp (initial_position; initial_position_std from the fix's covariance and the
-dead reckoning's over that stretch; docs/model.md, eq. 110), unless the configuration names an
+dead reckoning's over that stretch; docs/model.md, eq. 116), unless the configuration names an
 initial_position; z starts at the first depth sample (unless the configuration names an
 initial_z). Fixes stamped outside the DVL span by more than max_gap_s are fed to none.
 
@@ -188,7 +188,7 @@ def evaluate(log: SensorLog, config: Optional[EstimatorConfig] = None, align_to_
         if first is not None:
             # Anchored at the fix's own stamp: the start is the fix minus the dead-reckoned
             # displacement from the first DVL sample to it, its variance the fix's plus the dead
-            # reckoning's over that stretch (docs/model.md, eq. 110).
+            # reckoning's over that stretch (docs/model.md, eq. 116).
             (x, y), std = gf.initial_from_fixes(fed)
             shift, dr_var = _dead_reckoned_to(log, config, float(fed.t[first]))
             start = (x - float(shift[0]), y - float(shift[1]))
@@ -470,7 +470,7 @@ def _stats_notes(run: RunOutput) -> List[str]:
         if invalid:
             notes.append(f"{run.name}: {invalid} fixes were invalid and taken by no estimator (non-finite, |x| or |y| "
                          f"beyond {gf.MAX_FIX_POSITION_M:g} m, or a covariance not positive definite or beyond "
-                         f"({gf.MAX_FIX_POSITION_M:g} m)^2; docs/model.md, eq. 111).")
+                         f"({gf.MAX_FIX_POSITION_M:g} m)^2; docs/model.md, eq. 117).")
         if run.reference == "withheld fixes":
             far = int(run.entry.get(gm.OUTLIERS_KEY) or 0)
             if far:

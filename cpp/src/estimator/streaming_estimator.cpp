@@ -22,7 +22,7 @@ const EstimatorParams& validated(const EstimatorParams& p) {
 }
 
 // A fix is usable: finite, |x|, |y| <= kMaxFixPositionM, its horizontal covariance symmetric,
-// positive definite, with variances <= kMaxFixPositionM^2 (docs/model.md, eq. 111).
+// positive definite, with variances <= kMaxFixPositionM^2 (docs/model.md, eq. 117).
 bool usable_fix(const PositionFix& f) {
   constexpr double kMax = EstimatorParams::kMaxFixPositionM;
   if (!std::isfinite(f.t) || !f.position.head<2>().allFinite()) return false;
@@ -33,7 +33,7 @@ bool usable_fix(const PositionFix& f) {
   return C(0, 0) > 0.0 && C(1, 1) > 0.0 && C(0, 0) * C(1, 1) - C(0, 1) * C(1, 0) > 0.0;
 }
 
-// The fix covariance with its smallest eigenvalue floored at kMinFixStdM^2 (eq. 111).
+// The fix covariance with its smallest eigenvalue floored at kMinFixStdM^2 (eq. 117).
 Eigen::Matrix2d floored_fix_covariance(const Eigen::Matrix2d& C) {
   constexpr double kFloor = EstimatorParams::kMinFixStdM * EstimatorParams::kMinFixStdM;
   const Eigen::Matrix2d R = 0.5 * (C + C.transpose());

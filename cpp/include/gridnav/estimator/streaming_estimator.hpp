@@ -97,7 +97,7 @@ class StreamingEstimator {
   /// A position fix, stamped at its measurement time.  Non-finite values, |x| or |y| beyond
   /// EstimatorParams::kMaxFixPositionM, a horizontal covariance that is not positive definite or
   /// has a variance beyond kMaxFixPositionM^2: counted (fixes_invalid) and ignored.  A horizontal
-  /// std below kMinFixStdM is floored to it (docs/model.md, eq. 111).
+  /// std below kMinFixStdM is floored to it (docs/model.md, eq. 117).
   void add_fix(const PositionFix& fix);
   /// A depth sample.  Non-finite: counted (depth_rejected) and ignored; outside the depth gate:
   /// counted (depth_gated, depth_recoveries; VerticalChannel::add_depth).
