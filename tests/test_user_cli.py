@@ -77,7 +77,7 @@ def test_params_lists_every_parameter_with_default_unit_meaning_and_range(capsys
                                 else defaults[r["name"]]), r["name"]
     gate = {r["name"]: r for r in rows}["fix_rejection_threshold"]
     assert gate["default"] == 3.717 and "chi-square, 2 dof, 99.9 %" in gate["meaning"]
-    assert gate["accepted"] == "a number > 0 (standard deviations)" and gate["unit"] == "std devs"
+    assert gate["accepted"] == "a number in (0, 1e12] (standard deviations)" and gate["unit"] == "std devs"
     assert cli.main(["params", "sigma", "metric"]) == 0
     out = capsys.readouterr().out
     assert out.splitlines()[0] == "sigma = 0.24 [sheet units]"
@@ -226,6 +226,10 @@ def test_compare_two_runs(survey, tmp_path, capsys):
     m2 = json.loads((two / "metrics.json").read_text())["survey"]["grid"]["rmse_m"]
     assert m1 != m2
     assert f"| grid cells | rmse_m | {m1:.4g} | {m2:.4g} |" in md
+    # replay --cache inside its own output folder is refused before anything is read or written
+    assert cli.main(["replay", str(bag), "-o", str(tmp_path / "three"), "--cache",
+                     str(tmp_path / "three" / "cache")] + FAST) == 2
+    assert "lies inside the output folder" in capsys.readouterr().err and not (tmp_path / "three").exists()
     doc = json.loads((out / "compare.json").read_text())
     assert doc["parameter_differences"] == {"alpha": [1.0, 0.8]}
     assert (out / "trajectories.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
@@ -240,6 +244,8 @@ def test_compare_two_runs(survey, tmp_path, capsys):
     assert cli.main(["compare", str(s1), str(s2)]) == 0
     printed = capsys.readouterr().out
     assert "| sigma | 0.24 | 0.22 |" in printed and "not recorded" not in printed
+    # with a truth the consistency block is there: rows of each estimator, never JSON in a cell
+    assert "| grid cells | nees |" in printed and '{"' not in printed
     assert cli.main(["compare", str(one)]) == 2
     assert "at least two runs" in capsys.readouterr().err
     assert cli.main(["compare", str(one), str(two), "-o", str(one / "cmp")]) == 2  # never inside a run

@@ -429,6 +429,12 @@ def cmd_replay(args) -> int:
     cache = None
     if args.cache is not None:
         from .logcache import LogCache
+        cache_path = Path(os.path.realpath(os.fspath(args.cache)))
+        out_path = Path(os.path.realpath(os.fspath(out)))
+        if cache_path == out_path or out_path in cache_path.parents:
+            raise ValueError(f"--cache {args.cache}: the cache folder lies inside the output folder "
+                             f"{display_path(out)}, which a replay replaces as a whole; name a cache "
+                             "folder outside it")
         try:
             cache = LogCache(args.cache)
         except ValueError as err:

@@ -98,12 +98,25 @@ def find_runs(paths: Sequence) -> List[RunFolder]:
     return runs
 
 
+def _by_estimator(metrics: dict) -> dict:
+    """A run's metrics entry with the "consistency" block ({estimator: {nees, in_95_pct, samples}})
+    folded into each estimator's own metrics (nees, in_95_pct, consistency_samples)."""
+    out = {k: (dict(v) if isinstance(v, dict) else v) for k, v in metrics.items() if k != "consistency"}
+    for est, values in (metrics.get("consistency") or {}).items():
+        if isinstance(values, dict):
+            target = out.setdefault(est, {})
+            target.update({("consistency_samples" if m == "samples" else m): v for m, v in values.items()})
+    return out
+
+
 def metrics_rows(runs: Sequence[RunFolder]) -> List[tuple]:
-    """[(estimator, metric, [value per run])] over every estimator and metric any run has."""
+    """[(estimator, metric, [value per run])] over every estimator and metric any run has; metrics
+    of the run as a whole have the estimator "(run)"."""
     estimators: List[str] = []
     metrics: List[str] = []
-    for r in runs:
-        for est, values in r.metrics.items():
+    flat = [_by_estimator(r.metrics) for r in runs]
+    for m_run in flat:
+        for est, values in m_run.items():
             if isinstance(values, dict):
                 if est not in estimators:
                     estimators.append(est)
@@ -112,11 +125,11 @@ def metrics_rows(runs: Sequence[RunFolder]) -> List[tuple]:
     rows = []
     for est in estimators:
         for m in order:
-            values = [(r.metrics.get(est) or {}).get(m) for r in runs]
+            values = [(m_run.get(est) or {}).get(m) for m_run in flat]
             if any(v is not None for v in values):
                 rows.append((est, m, values))
-    scalars = sorted({k for r in runs for k, v in r.metrics.items() if not isinstance(v, dict)})
-    rows += [("", k, [r.metrics.get(k) for r in runs]) for k in scalars]
+    scalars = sorted({k for m_run in flat for k, v in m_run.items() if not isinstance(v, dict)})
+    rows += [("(run)", k, [m_run.get(k) for m_run in flat]) for k in scalars]
     return rows
 
 

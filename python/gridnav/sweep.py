@@ -89,13 +89,19 @@ def code_version() -> str:
 
 
 def _log_identity(spec: LogSpec) -> dict:
-    from .logcache import _jsonable, file_content_hash, simulator_version
+    from .logcache import _jsonable, file_content_hash, reader_version, simulator_version
     if spec.path is not None:
         try:
             content = file_content_hash(spec.path)
         except OSError:
             content = f"unreadable:{spec.path}"  # the task reports why
-        return {"content": content, "reader": spec.reader}
+        # As the log cache keys it: the readers' version (their source and the shipped presets) and
+        # the content of a mapping file named by path, so an edited mapping never reuses old rows.
+        identity = {"content": content, "reader": spec.reader, "reader_version": reader_version()}
+        mapping = (spec.reader or {}).get("csv_mapping")
+        if mapping and Path(str(mapping)).is_file():
+            identity["mapping_content"] = file_content_hash(mapping)
+        return identity
     from .sim import load_scenario
     return {"scenario": _jsonable(load_scenario(spec.scenario, spec.overrides or None)), "seed": spec.seed,
             "simulator": simulator_version()}

@@ -9,6 +9,8 @@
 #include <Eigen/Cholesky>
 #include <Eigen/LU>
 
+#include "gridnav/constants.hpp"
+
 namespace gridnav {
 
 namespace {
@@ -90,7 +92,7 @@ RigidFit fit_rigid_2d(const std::vector<Eigen::Vector2d>& from, const std::vecto
     const Eigen::VectorXd step = info.ldlt().solve(grad);
     if (!step.allFinite()) return RigidFit{};
     fit.translation += step.head<2>();
-    fit.angle = std::remainder(fit.angle + step(2), 2.0 * 3.14159265358979323846);
+    fit.angle = std::remainder(fit.angle + step(2), 2.0 * kPi);
     if (with_scale) fit.scale += step(3);
   }
   fit.residual_d2.resize(n);

@@ -82,8 +82,8 @@ from .bag_types import make_typestore, register_connection_types, rosbags_type_n
 from .bag_writer import write_bag, write_rosbag2  # noqa: F401  (part of this module's API)
 from .errors import LogReadError
 from .geodesy import ecef_to_enu_matrix, geodetic_to_ecef, geodetic_to_local_enu
-from .pressure import (ATMOSPHERIC_PA, WATER_DENSITY_KG_M3, pressure_to_depth,
-                       pressure_variance_to_depth)
+from .pressure import (ATMOSPHERIC_PA, DEPTH_MAX_ABOVE_SURFACE_M, DEPTH_MAX_M, WATER_DENSITY_KG_M3,
+                       pressure_to_depth, pressure_variance_to_depth)
 from .rosbag2 import Ros2Bag, is_rosbag2, unread_type_hints
 from .sources import pick_frame_id
 
@@ -97,12 +97,6 @@ DEFAULT_FIX_STD = 2.0
 #: A fix's vertical variance at or above this (m^2, a 100 m std) means "z not measured"
 #: (write_bag writes 1e6 there; drivers use 1e6 or 99999): the fix then has no z (NaN).
 UNMEASURED_Z_VARIANCE = 1e4
-#: m: a depth sample deeper than this (the deepest ocean is 10.9 km) or more than
-#: DEPTH_MAX_ABOVE_SURFACE_M above the surface (a depth sensor reads about 0 in air; the
-#: surface pressure of a mountain lake is some 2 m of water below sea level's) cannot be real: refused
-#: at conversion, counted (a 1e12 Pa sample would put z at -4.2e6 m; a FluidPressure below 0 is negative depth).
-DEPTH_MAX_M = 11000.0
-DEPTH_MAX_ABOVE_SURFACE_M = 50.0
 #: m: a NavSatFix altitude beyond this magnitude (ellipsoidal; real ones lie within about
 #: -500 m and 10 km, aircraft 20 km) is refused as corrupt (1e300 would round every fix to the datum).
 NAVSAT_MAX_ABS_ALTITUDE_M = 1e5

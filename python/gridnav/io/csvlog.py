@@ -82,6 +82,7 @@ from ..tomlfile import dumps_toml, read_toml
 from . import frames as fr
 from .assemble import assemble_log
 from .errors import LogReadError
+from .pressure import DEPTH_MAX_ABOVE_SURFACE_M, DEPTH_MAX_M
 from .rosmsg import ns_to_seconds
 from .sources import pick_source
 
@@ -93,11 +94,11 @@ _ANGLE_UNITS = {"rad": 1.0, "deg": math.pi / 180.0}
 _RATE_UNITS = {"rad/s": 1.0, "deg/s": math.pi / 180.0}
 _LENGTH_UNITS = {"m": 1.0, "cm": 1e-2, "mm": 1e-3}
 _DEPTH_POSITIVE = ("down", "up")
-#: Deeper than the deepest ocean (Challenger Deep, about 10.9 km): another unit.
-MAX_PLAUSIBLE_DEPTH_M = 11000.0
-#: m: a depth row more than this above the surface (or deeper than MAX_PLAUSIBLE_DEPTH_M) cannot
-#: be real: skipped with a warning (gridnav.io.bag.DEPTH_MAX_ABOVE_SURFACE_M, the same bound).
-MAX_DEPTH_ABOVE_SURFACE_M = 50.0
+#: Deeper than the deepest ocean (Challenger Deep, about 10.9 km): another unit; a depth row more
+#: than MAX_DEPTH_ABOVE_SURFACE_M above the surface cannot be real either (skipped with a warning).
+#: The bounds of every reader and the node (gridnav.io.pressure).
+MAX_PLAUSIBLE_DEPTH_M = DEPTH_MAX_M
+MAX_DEPTH_ABOVE_SURFACE_M = DEPTH_MAX_ABOVE_SURFACE_M
 #: Default fix std (m) of a fix file without a std column (as --fix-std for bags).
 DEFAULT_FIX_STD_M = 2.0
 #: A time column whose median interval means more samples per second than this is refused

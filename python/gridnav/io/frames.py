@@ -520,7 +520,7 @@ def dvl_velocity_to_body(v_sensor, cov_sensor, frames: FrameConfig,
                          default_std: float = DEFAULT_DVL_STD) -> Tuple[np.ndarray, np.ndarray]:
     """Rotate a DVL velocity and its covariance from the sensor frame into body FLU.
 
-    v_sensor: (3,) or (n, 3) m/s in the DVL frame (``frames.body`` convention).
+    v_sensor: (3,) or (n, 3) m/s in the DVL frame (the ``frames.dvl_frames`` convention).
     cov_sensor: (3, 3) or (n, 3, 3) (m/s)^2, or None. Unknown covariances (see
     :func:`is_unknown_covariance`) become ``default_std**2 * I``.
     Returns (v_body (same shape as v_sensor), cov_body ((3, 3) or (n, 3, 3))).
@@ -566,8 +566,8 @@ def _enu_body_matrices(q_xyzw, frames: FrameConfig, mounting: Mounting, imu: boo
 def imu_orientation_to_body_rpy(q_xyzw, frames: FrameConfig):
     """(roll, pitch, yaw) in rad of the vehicle body (FLU) in ENU from an IMU orientation.
 
-    q_xyzw: (4,) or (n, 4), the IMU frame in the world frame (``frames.world`` /
-    ``frames.body`` conventions). Floats for one quaternion, (n,) arrays otherwise.
+    q_xyzw: (4,) or (n, 4), the IMU frame in the world frame (the ``frames.imu_frames``
+    conventions: world / body). Floats for one quaternion, (n,) arrays otherwise.
     """
     r, p, y = matrix_to_rpy(_enu_body_matrices(q_xyzw, frames, frames.imu_mounting))
     if np.ndim(y) == 0:

@@ -17,6 +17,12 @@ import numpy as np
 WATER_DENSITY_KG_M3 = 1025.0
 GRAVITY_M_S2 = 9.80665
 ATMOSPHERIC_PA = 101325.0
+#: m: a depth deeper than this (the deepest ocean is 10.9 km) or more than
+#: DEPTH_MAX_ABOVE_SURFACE_M above the surface (a depth sensor reads about 0 in air; the surface
+#: pressure of a mountain lake is some 2 m of water below sea level's) cannot be real: every reader
+#: and the node refuse it at conversion, counted (a 1e12 Pa sample would put z at -4.2e6 m).
+DEPTH_MAX_M = 11000.0
+DEPTH_MAX_ABOVE_SURFACE_M = 50.0
 
 
 def depth_to_pressure(depth_m, density: float = WATER_DENSITY_KG_M3,
