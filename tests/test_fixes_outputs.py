@@ -215,7 +215,25 @@ def survey_bag(survey, tmp_path_factory):
     return bag
 
 
-def test_simulate_with_fix_period_writes_fixes_csv_and_the_fusion_plot(tmp_path):
+def test_two_sigma_radii_from_the_estimators_covariances():
+    from types import SimpleNamespace
+
+    from gridnav.experiment import two_sigma_radii
+
+    t = np.array([0.0, 10.0])
+    cov = np.array([[[4.0, 0.0], [0.0, 1.0]], [[1.0, 0.0], [0.0, 9.0]]])   # major-axis sigma 2 m, 3 m
+    tilted = np.array([[[2.0, 1.0], [1.0, 2.0]]] * 2)                        # eigenvalues 3 and 1
+    summary = SimpleNamespace(t=t, covariances={"grid": cov, "ekf": tilted, "fusion": np.full((2, 2, 2), np.nan)})
+    radii = two_sigma_radii(summary, np.array([0.0, 5.0, 10.0]), {"grid": 0, "ekf": 0, "fusion": 0, "smoothed": 0})
+    assert set(radii) == {"grid", "ekf"}       # no envelope from a NaN covariance or a missing one
+    assert radii["grid"] == pytest.approx([4.0, 2.0 * math.sqrt(6.5), 6.0])
+    assert radii["ekf"] == pytest.approx([2.0 * math.sqrt(3.0)] * 3)
+
+
+def test_simulate_with_fix_period_writes_fixes_csv_and_the_fusion_plot(tmp_path, monkeypatch):
+    calls = []
+    real_plot_errors = plots.plot_errors
+    monkeypatch.setattr(plots, "plot_errors", lambda *a, **k: calls.append(k) or real_plot_errors(*a, **k))
     scenario = tmp_path / "short.toml"
     scenario.write_text('base = "survey_usbl"\n[path]\nlanes = 2\nlane_length_m = 20.0\n'
                         '[dive]\nsurface_start_s = 10.0\nsurface_end_s = 10.0\n')
@@ -228,6 +246,8 @@ def test_simulate_with_fix_period_writes_fixes_csv_and_the_fusion_plot(tmp_path)
     name = next(iter(doc))
     for png in ("trajectories", "errors", "fusion", "activity"):
         assert (out / f"{name}_{png}.png").read_bytes()[:4] == b"\x89PNG"
+    # the error plot gets each estimator's 2-sigma envelope from its covariance
+    assert {"grid", "ekf", "fusion", "dead_reckoning"} <= set(calls[0]["envelopes"])
     rows = list(csv.DictReader(open(out / "fixes.csv")))
     assert {r["status"] for r in rows} == {"used", "withheld"}
     report = (out / "report.md").read_text()

@@ -324,6 +324,24 @@ def write_fixes_csv(path: Path, run: RunOutput) -> Optional[str]:
     return gf.write_fixes_csv(path, run.fix_table())
 
 
+def two_sigma_radii(summary, t: np.ndarray, errors: dict) -> dict:
+    """name -> (m,) m: 2 x the standard deviation along the major axis of each estimator's own
+    position covariance (summary.covariances, (n, 2, 2) m^2 on summary.t), interpolated to the
+    error times t, for the estimators of `errors` that publish a finite covariance."""
+    out = {}
+    for key in errors:
+        cov = (summary.covariances or {}).get(key)
+        if cov is None:
+            continue
+        cov = np.asarray(cov, dtype=float)
+        a, b, c = cov[:, 0, 0], cov[:, 0, 1], cov[:, 1, 1]
+        major = 0.5 * (a + c) + np.sqrt(0.25 * (a - c) ** 2 + b ** 2)
+        if not np.all(np.isfinite(major)) or np.any(major < 0):
+            continue  # no usable covariance: draw no envelope rather than a broken one
+        out[key] = 2.0 * np.sqrt(np.interp(np.asarray(t, dtype=float), summary.t, major))
+    return out
+
+
 def write_run_artefacts(out_dir: Path, run: RunOutput, log: SensorLog, tank=None, prefix: Optional[str] = None,
                         animate: bool = False) -> List[str]:
     """Plots for one run (trajectories with the position fixes, errors or differences with the fix
@@ -366,12 +384,15 @@ def write_run_artefacts(out_dir: Path, run: RunOutput, log: SensorLog, tank=None
         t_err, errors = gm.error_series(run.summary)
         if r.config is not None and not r.config.ekf:
             errors.pop("ekf", None)
+        envelopes = two_sigma_radii(run.summary, t_err, errors)
         if run.reference == "withheld fixes":
             errors = {k: (t_err, e) for k, e in errors.items()}
+            envelopes = {k: (t_err, e) for k, e in envelopes.items()}
             t_err = None
         files.append(plots.plot_errors(out_dir / f"{prefix}_errors.png", t_err, errors,
                                        title=f"{run.name}: {errors_title[run.reference]}", fix_times=fix_times,
-                                       clip_spikes=run.reference == "withheld fixes", t0=r.t[0]))
+                                       clip_spikes=run.reference == "withheld fixes", t0=r.t[0],
+                                       envelopes=envelopes))
     else:
         diffs = {"grid vs dead reckoning": gm.difference_norms(r.grid_xy, r.dr_xy)}
         if r.config is None or r.config.ekf:

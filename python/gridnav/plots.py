@@ -18,6 +18,7 @@ from __future__ import annotations
 import importlib.util
 import math
 import os
+import textwrap
 import warnings
 from typing import Mapping, Optional, Sequence
 
@@ -40,13 +41,26 @@ ESTIMATOR_STYLES = {
 }
 #: Position fixes on the trajectory plot: category -> (legend label, marker, colour, size pt).
 FIX_STYLES = {
-    "accepted": ("fix accepted", ".", "0.45", 4.0),
-    "rejected": ("fix rejected", "x", "#d62728", 5.0),
-    "not used": ("fix not used", "+", "0.6", 5.0),
-    "withheld": ("fix withheld (reference)", "^", "#ff7f0e", 4.5),
+    "accepted": ("fix accepted", "D", "#000000", 6.5),
+    "rejected": ("fix rejected", "X", "#d62728", 8.0),
+    "not used": ("fix not used", "P", "0.45", 7.0),
+    "withheld": ("fix withheld (reference)", "^", "#ff7f0e", 3.5),
 }
-#: Rug colours of fix times on the time-series plots.
-FIX_RUG_COLOURS = {"used": "0.35", "withheld": "#ff7f0e"}
+#: Line style of each estimator's path (width pt, dash pattern, zorder): overlapping paths stay
+#: visible, the wide solid ones underneath, the thin dashed ones on top.
+ESTIMATOR_LINES = {
+    "grid": (3.2, "-", 3.1),
+    "ekf": (1.3, (0, (5, 2)), 3.5),
+    "dead_reckoning": (1.6, "-", 3.0),
+    "fusion": (1.8, (0, (8, 2, 1.5, 2)), 3.3),
+    "smoothed": (1.3, (0, (1.2, 1.6)), 3.7),
+}
+#: Rug of fix times on the time-series plots: kind -> (colour, height in axes fraction, width pt,
+#: alpha); the ticks stand on the bottom edge of the axes.
+FIX_RUG_STYLES = {"used": ("0.1", 0.05, 1.1, 0.9), "withheld": ("#ff7f0e", 0.022, 0.4, 0.3)}
+FIX_RUG_COLOURS = {k: v[0] for k, v in FIX_RUG_STYLES.items()}
+#: Percentiles of each path that set the trajectory plot's limits (outliers stay out of view).
+ROBUST_PERCENTILES = (0.5, 99.5)
 #: Colours for series whose names are not estimators, in order of appearance.
 OTHER_COLOURS = ("#ff7f0e", "#8c564b", "#e377c2", "#17becf", "#bcbd22", "#7f7f7f")
 #: Reference (truth) line style.
@@ -156,6 +170,49 @@ def _check_tank(tank) -> tuple:
     return xmin, xmax, ymin, ymax
 
 
+def _wrap(title, width: int) -> str:
+    """Title text safe to draw, wrapped at `width` characters so that it fits the figure."""
+    return "\n".join(textwrap.wrap(_text(title), width)) or _text(title)
+
+
+def _line_style(name: str) -> tuple:
+    """(width pt, dash pattern, zorder) of a path: estimators by ESTIMATOR_LINES, others thin solid."""
+    key = estimator_key(name)
+    return ESTIMATOR_LINES.get(key, (1.4, "-", 3.2)) if key else (1.4, "-", 3.2)
+
+
+def _break_jumps(xy: np.ndarray) -> tuple:
+    """(rows to draw, number of jumps): a step much longer than the path's usual step (an EKF's
+    re-localisation, a reset) is not drawn as a straight line across the figure: a NaN row
+    between its ends breaks the line there (drawing only; the estimate is unchanged)."""
+    if len(xy) < 3:
+        return xy, 0
+    step = np.hypot(*np.diff(xy, axis=0).T)
+    moving = step[step > 0]
+    if not moving.size:
+        return xy, 0
+    span = float(np.max(np.ptp(xy, axis=0)))
+    jump = step > max(25.0 * float(np.median(moving)), 0.05 * span, 1e-9)
+    if not np.any(jump):
+        return xy, 0
+    at = np.flatnonzero(jump) + 1
+    return np.insert(xy, at, np.nan, axis=0), int(at.size)
+
+
+def _robust_limits(paths, pad: float = 0.06) -> tuple:
+    """((x0, x1), (y0, y1)) m: the union over paths of each one's ROBUST_PERCENTILES range,
+    padded, the shorter side widened to half the longer one; a few outlying samples (a jump,
+    a wild fix) do not set the view."""
+    lo = np.min([np.percentile(p, ROBUST_PERCENTILES[0], axis=0) for p in paths], axis=0)
+    hi = np.max([np.percentile(p, ROBUST_PERCENTILES[1], axis=0) for p in paths], axis=0)
+    size = max(float(np.max(hi - lo)), 1.0)
+    lo, hi = lo - pad * size, hi + pad * size
+    # Neither side under half the other: the equal-aspect axes box stays a readable shape.
+    half = 0.5 * np.maximum(hi - lo, 0.5 * (size + 2 * pad * size))
+    mid = 0.5 * (lo + hi)
+    return tuple((float(m - h), float(m + h)) for m, h in zip(mid, half))
+
+
 # --------------------------------------------------------------------------- trajectories
 def plot_trajectories(path, t_ref, xy_ref, estimates: Mapping[str, np.ndarray], tank=None,
                       title: str = "", *, reference_label: str = "truth",
@@ -189,21 +246,32 @@ def plot_trajectories(path, t_ref, xy_ref, estimates: Mapping[str, np.ndarray], 
         if len(arr):
             marks[category] = _xy(f"fixes[{category!r}]", arr)
 
+    lines = {name: _break_jumps(xy) for name, xy in series.items()}
+    paths = list(series.values()) + ([ref] if ref is not None else [])
+    (x0, x1), (y0, y1) = _robust_limits(paths)
     fig = _new_figure(7.5, 6.0)
     ax = fig.add_subplot()
-    for category in ("withheld", "accepted", "not used", "rejected"):  # the rarer on top
+    outside = 0
+    for category in ("withheld", "not used", "accepted", "rejected"):  # the rarer on top
         if category not in marks:
             continue
         xy = marks[category]
         label, marker, colour, size = FIX_STYLES[category]
-        if len(xy) > 500:  # a dense cloud: smaller markers keep the paths visible
-            size *= 0.6
         if fixes_by and category in ("accepted", "rejected", "not used"):
             label += f" ({fixes_by})"
-        ax.plot(xy[:, 0], xy[:, 1], linestyle="", marker=marker, color=colour, markersize=size,
-                markeredgewidth=1.0 if marker in ("x", "+") else 0.0,
-                alpha=0.8 if category in ("rejected", "withheld") else 0.55,
-                label=_text(f"{label} [{len(xy)}]"), zorder=2)
+        # Fixes beyond the view are drawn on its edge (the same marker, hollow).
+        clamped = np.column_stack([np.clip(xy[:, 0], x0, x1), np.clip(xy[:, 1], y0, y1)])
+        beyond = np.any(clamped != xy, axis=1)
+        outside += int(np.count_nonzero(beyond))
+        rare = category != "withheld"
+        ax.plot(clamped[~beyond, 0], clamped[~beyond, 1], linestyle="", marker=marker, color=colour,
+                markersize=size, markeredgecolor="white" if rare else colour,
+                markeredgewidth=0.7 if rare else 0.0, alpha=0.95 if rare else 0.45,
+                label=_text(f"{label} [{len(xy)}]"), zorder=7 if rare else 2)
+        if np.any(beyond):
+            ax.plot(clamped[beyond, 0], clamped[beyond, 1], linestyle="", marker=marker,
+                    markerfacecolor="none", markeredgecolor=colour, markersize=size,
+                    markeredgewidth=1.0, clip_on=False, zorder=7)
     if tank is not None:
         xmin, xmax, ymin, ymax = _check_tank(tank)
         ax.add_patch(Rectangle((xmin, ymin), xmax - xmin, ymax - ymin, fill=False,
@@ -215,21 +283,33 @@ def plot_trajectories(path, t_ref, xy_ref, estimates: Mapping[str, np.ndarray], 
         ax.plot(*ref[-1], marker="s", color=REFERENCE_COLOUR, markersize=7, zorder=5)
     for name, xy in series.items():
         label, colour = styles[name]
-        ax.plot(xy[:, 0], xy[:, 1], color=colour, linewidth=1.4, label=_text(label), zorder=3)
+        width, dashes, z = _line_style(name)
+        drawn, jumps = lines[name]
+        if jumps:
+            label += f" ({jumps} jump{'s' if jumps > 1 else ''} not joined)"
+        ax.plot(drawn[:, 0], drawn[:, 1], color=colour, linewidth=width, linestyle=dashes,
+                label=_text(label), zorder=z, gid=f"path:{name}")
         ax.plot(*xy[0], marker="o", color=colour, markeredgecolor="white", markersize=7, zorder=6)
         ax.plot(*xy[-1], marker="s", color=colour, markeredgecolor="white", markersize=7, zorder=6)
     handles, _ = ax.get_legend_handles_labels()
     handles += [Line2D([], [], marker="o", linestyle="", color="0.35", label="start"),
                 Line2D([], [], marker="s", linestyle="", color="0.35", label="end")]
+    if outside:
+        handles.append(Line2D([], [], marker="o", linestyle="", markerfacecolor="none",
+                              markeredgecolor="0.35", label=f"fix beyond the view, at its edge [{outside}]"))
     ax.legend(handles=handles, loc="upper left", bbox_to_anchor=(1.02, 1.0), borderaxespad=0.0,
-              frameon=False)
-    ax.set_aspect("equal", adjustable="datalim")
+              frameon=False, fontsize=9)
+    ax.set_xlim(x0, x1)
+    ax.set_ylim(y0, y1)
+    ax.set_aspect("equal", adjustable="box")  # the limits stay exact: edge markers are on the edge
     ax.set_xlabel("x (east) [m]")
     ax.set_ylabel("y (north) [m]")
     ax.grid(True, color="0.9", linewidth=0.8)
     ax.set_axisbelow(True)
     if title:
-        ax.set_title(_text(title))
+        # A figure title (centred on the figure, wrapped), not an axes title: the legend to the
+        # right of the axes would push an axes title off the figure's left edge.
+        fig.suptitle(_wrap(title, 84), fontsize=11)
     return _save(fig, path)
 
 
@@ -256,19 +336,27 @@ def _time_series(name: str, t, values: Mapping) -> dict:
     return out
 
 
-def _fix_rug(ax, fix_times, height: float = 0.035) -> list:
-    """Short ticks at the bottom of ax at the fix times ({"used"|"withheld": (m,) s}); legend handles."""
+def _fix_rug(ax, fix_times, span=None) -> list:
+    """Thin ticks standing on the bottom edge of ax at the fix times ({"used"|"withheld": (m,) s},
+    styles FIX_RUG_STYLES; used fixes taller, darker and on top of the many withheld ones);
+    legend handles. span: (t0, t1) s, the x limits the ticks must not stretch (ticks outside
+    are not drawn); the x limits are kept as they were."""
     handles = []
-    for kind, times in (fix_times or {}).items():
-        ti = np.asarray(times, dtype=float).reshape(-1)
+    xlim = ax.get_xlim()
+    for kind in sorted(fix_times or {}, key=lambda k: k == "used"):  # used fixes drawn last
+        ti = np.asarray(fix_times[kind], dtype=float).reshape(-1)
         ti = ti[np.isfinite(ti)]
+        if span is not None:
+            ti = ti[(ti >= span[0]) & (ti <= span[1])]
         if not ti.size:
             continue
-        colour = FIX_RUG_COLOURS.get(kind, "0.35")
-        bottom = 0.0 if kind != "withheld" else height
-        ax.vlines(ti, bottom, bottom + height, transform=ax.get_xaxis_transform(), colors=colour,
-                  linewidth=0.6, alpha=0.8, zorder=1)
-        handles.append(Line2D([], [], color=colour, linewidth=1.2, label=f"fix times ({kind}) [{ti.size}]"))
+        colour, height, width, alpha = FIX_RUG_STYLES.get(kind, FIX_RUG_STYLES["used"])
+        ax.vlines(ti, 0.0, height, transform=ax.get_xaxis_transform(), colors=colour,
+                  linewidth=width, alpha=alpha, zorder=4 if kind == "used" else 1,
+                  gid=f"fix rug:{kind}")
+        handles.append(Line2D([], [], color=colour, linewidth=max(width, 1.0), alpha=max(alpha, 0.6),
+                              label=f"fix times ({kind}) [{ti.size}]"))
+    ax.set_xlim(xlim)
     return handles
 
 
@@ -287,18 +375,33 @@ def _shift_fix_times(fix_times, t0: float):
 
 
 def _plot_series(path, series: dict, ylabel: str, title: str, distance_m, fix_times=None,
-                 clip_spikes: bool = False, t0=None) -> str:
+                 clip_spikes: bool = False, t0=None, envelopes: Optional[dict] = None,
+                 cdf_label: str = "") -> str:
     styles = _styles(list(series))
     offset, xlabel = _from_start(t0)
     fix_times = _shift_fix_times(fix_times, offset)
-    fig = _new_figure(8.0, 4.2)
-    ax = fig.add_subplot()
+    if cdf_label:
+        fig = _new_figure(10.0, 4.4)
+        ax, cdf_ax = fig.subplots(1, 2, width_ratios=(3.0, 1.15))
+    else:
+        fig = _new_figure(8.0, 4.2)
+        ax, cdf_ax = fig.add_subplot(), None
     for key, (ti, vi) in series.items():
         label, colour = styles[key]
-        ax.plot(ti - offset, vi, color=colour, linewidth=1.4, label=_text(label), zorder=3)
+        width, dashes, z = _line_style(key)
+        ax.plot(ti - offset, vi, color=colour, linewidth=min(width, 2.4), linestyle=dashes,
+                label=_text(label), zorder=z, gid=f"series:{key}")
+    for key, (ti, vi) in (envelopes or {}).items():
+        ax.plot(ti - offset, vi, color=styles[key][1], linewidth=0.9, linestyle=(0, (1, 1.5)),
+                alpha=0.85, zorder=2, gid=f"2-sigma:{key}")
+    t_lo = min(float(ti[0]) for ti, _ in series.values()) - offset
+    t_hi = max(float(ti[-1]) for ti, _ in series.values()) - offset
+    if t_hi > t_lo:
+        ax.set_xlim(t_lo, t_hi)
     ax.set_xlabel(xlabel)
     ax.set_ylabel(ylabel)
     ax.set_ylim(bottom=0.0)
+    top = None
     if clip_spikes:
         values = np.concatenate([vi for _, vi in series.values()])
         p99, peak = float(np.percentile(values, 99)), float(np.max(values))
@@ -309,12 +412,24 @@ def _plot_series(path, series: dict, ylabel: str, title: str, distance_m, fix_ti
             ax.text(0.99, 0.97, f"{above} values above {top:.3g} (largest {peak:.3g}) not shown",
                     transform=ax.transAxes, ha="right", va="top", fontsize=8, color="0.3",
                     bbox=dict(facecolor="white", edgecolor="0.8", alpha=0.85, boxstyle="round,pad=0.2"))
+    if envelopes and top is None:  # a 2-sigma envelope far above the errors must not squash them
+        values = np.concatenate([vi for _, vi in series.values()])
+        ax.set_ylim(0.0, 1.08 * max(float(np.max(values)), 1e-9))
+    if cdf_ax is not None:
+        _cdf_panel(cdf_ax, series, styles, cdf_label, top)
     ax.grid(True, color="0.9", linewidth=0.8)
     handles, _ = ax.get_legend_handles_labels()
-    handles += _fix_rug(ax, fix_times)
+    if envelopes:
+        handles.append(Line2D([], [], color="0.3", linewidth=0.9, linestyle=(0, (1, 1.5)),
+                              label="2-sigma of each (its covariance)"))
+    handles += _fix_rug(ax, fix_times, span=ax.get_xlim())
     # Legend in a row above the axes: never hides data, and needs no costly loc="best".
-    ax.legend(handles=handles, loc="lower left", bbox_to_anchor=(0.0, 1.01), ncol=min(len(handles), 3),
-              frameon=False, borderaxespad=0.0, fontsize=9)
+    if cdf_ax is None:
+        ax.legend(handles=handles, loc="lower left", bbox_to_anchor=(0.0, 1.01), ncol=min(len(handles), 3),
+                  frameon=False, borderaxespad=0.0, fontsize=9)
+    else:  # one legend below both panels (the figure title is above)
+        fig.legend(handles=handles, loc="outside lower center", ncol=min(len(handles), 4),
+                   frameon=False, fontsize=9)
     if distance_m is not None:
         d = float(distance_m)
         if not math.isfinite(d) or d <= 0.0:
@@ -327,21 +442,62 @@ def _plot_series(path, series: dict, ylabel: str, title: str, distance_m, fix_ti
     return _save(fig, path)
 
 
+def _cdf_panel(ax, series: dict, styles: dict, xlabel: str, top) -> None:
+    """Empirical CDF of each series' values (fraction of samples at or below a value), with the
+    median and 95th percentile marked and written in the legend."""
+    for key, (_, vi) in series.items():
+        label, colour = styles[key]
+        v = np.sort(vi)
+        frac = np.arange(1, len(v) + 1) / len(v)
+        p50, p95 = np.percentile(vi, (50, 95))
+        ax.step(v, frac, where="post", color=colour, linewidth=1.3, zorder=3,
+                label=f"p50 {p50:.3g}, p95 {p95:.3g}")
+        ax.plot([p50, p95], [0.5, 0.95], linestyle="", marker="o", markersize=3.5, color=colour, zorder=4)
+    for level in (0.5, 0.95):
+        ax.axhline(level, color="0.6", linewidth=0.7, linestyle=":", zorder=1)
+    ax.set_ylim(0.0, 1.0)
+    ax.set_xlim(left=0.0, right=top)
+    ax.set_xlabel(xlabel)
+    ax.set_ylabel("fraction of samples \u2264 value")
+    ax.set_title("distribution", fontsize=10)
+    ax.grid(True, color="0.9", linewidth=0.8)
+    ax.legend(loc="lower right", fontsize=7, frameon=True, framealpha=0.85, handlelength=1.2,
+              borderaxespad=0.3)
+
+
 def plot_errors(path, t, errors: Mapping, title: str = "", *, distance_m=None, fix_times=None,
-                ylabel: str = "position error [m]", clip_spikes: bool = False, t0=None) -> str:
+                ylabel: str = "position error [m]", clip_spikes: bool = False, t0=None,
+                envelopes: Optional[Mapping] = None, cdf: bool = True) -> str:
     """Position error [m] against time [s], one line per estimator.
 
     t: (n,) s common times; errors: name -> (n,) m, or name -> (t_i, e_i) pair with its own
     times (then t may be None). distance_m: optional distance travelled [m] > 0, adds a
     right axis in % of it. fix_times: optional {"used": (m,) s, "withheld": (m,) s}, the times
-    of position fixes, drawn as ticks along the bottom. clip_spikes: where the largest error is
-    over 2.5 x the 99th percentile (outliers of a reference of fixes), the axis ends at 1.6 x that
-    percentile and a note says how many values lie above it. t0 (s): drawn as seconds from t0
-    (a log's stamps may be Unix times, which the axis would show as an offset "+1.4e9"). Returns
+    of position fixes, drawn as thin ticks standing on the bottom edge (used ones taller and
+    darker); ticks outside the errors' time span are not drawn and never stretch the axis.
+    envelopes: optional name (a key of errors) -> (n,) m on t or (t_i, s_i) pair: each
+    estimator's 2-sigma radius from its own covariance, drawn dotted in its colour (the y axis
+    follows the errors, not the envelopes). cdf: add a panel on the right with each error's
+    empirical CDF, its median and 95th percentile marked and written in the legend.
+    clip_spikes: where the largest error is over 2.5 x the 99th percentile (outliers of a
+    reference of fixes), the axis ends at 1.6 x that percentile and a note says how many
+    values lie above it. t0 (s): drawn as seconds from t0 (a log's stamps may be Unix times,
+    which the axis would show as an offset "+1.4e9"). Returns
     `path`.
     """
-    return _plot_series(path, _time_series("errors", t, errors), ylabel, title,
-                        distance_m, fix_times, clip_spikes, t0)
+    series = _time_series("errors", t, errors)
+    env = None
+    if envelopes:
+        env = _time_series("envelopes", t, envelopes)
+        unknown = sorted(set(env) - set(series), key=str)
+        if unknown:
+            raise ValueError(f"envelopes[{unknown[0]!r}] has no error series; accepted names: "
+                             f"{', '.join(map(str, series))}")
+        for key, (_, vi) in env.items():
+            if np.any(vi < 0):
+                raise ValueError(f"envelopes[{key!r}] must be >= 0 [m] (a 2-sigma radius)")
+    return _plot_series(path, series, ylabel, title, distance_m, fix_times, clip_spikes, t0,
+                        envelopes=env, cdf_label=ylabel if cdf else "")
 
 
 def plot_differences(path, t, diffs: Mapping, title: str = "", *, distance_m=None, fix_times=None,
@@ -419,7 +575,8 @@ def plot_fusion_states(path, t, heading_offset, heading_offset_var, dvl_scale, d
         if truth is not None and ax is axes[0]:
             span = max(span, float(np.max(np.abs(np.degrees(truth)))))
         ax.set_ylim(-1.3 * span, 1.3 * span)
-        rug = _fix_rug(ax, fix_times)
+        ax.set_xlim(float(t[0]), float(t[-1]) if t[-1] > t[0] else float(t[0]) + 1.0)
+        rug = _fix_rug(ax, fix_times, span=ax.get_xlim())
         handles = handles or rug
     smooth_colour = ESTIMATOR_STYLES["smoothed"][1]
     if smoothed is not None:
