@@ -183,15 +183,23 @@ def test_trajectory_title_fits_and_grid_ekf_stay_distinct(tmp_path, drawn):
     t = np.linspace(0.0, 100.0, 400)
     ref = np.column_stack([t, 5.0 * np.sin(t / 10.0)])
     title = "est1: estimates against dead reckoning (metrics: at the withheld fixes) and more words"
-    plots.plot_trajectories(tmp_path / "t.png", t, ref, {"grid cells": ref + 0.01, "EKF": ref.copy()},
+    ekf = ref.copy()
+    ekf[200:] += 50.0   # a jump: its note makes the legend label longer
+    plots.plot_trajectories(tmp_path / "t.png", t, ref, {"grid cells": ref + 0.01, "EKF": ekf,
+                                                         "grid-Kalman fusion": ekf + 0.1, "smoother": ekf},
                             title=title, reference_label="dead reckoning")
     fig = drawn[-1]
     box = fig.bbox
+    for legend in fig.legends + [a.get_legend() for a in fig.axes if a.get_legend()]:
+        ext = legend.get_window_extent()
+        assert box.x0 <= ext.x0 and ext.x1 <= box.x1 and box.y0 <= ext.y0 and ext.y1 <= box.y1
     texts = [x for x in fig.texts + [a.title for a in fig.axes] if x.get_text()]
     assert texts and "".join(x.get_text() for x in texts).replace("\n", " ").startswith("est1:")
     for text in texts:
         ext = text.get_window_extent()
         assert ext.x0 >= box.x0 and ext.x1 <= box.x1 and ext.y1 <= box.y1, text.get_text()
+        for legend in fig.legends:   # and no legend over the title
+            assert not ext.overlaps(legend.get_window_extent())
     ax = fig.axes[0]
     (grid,) = _lines_of(ax, plots.ESTIMATOR_STYLES["grid"][1])
     (ekf,) = _lines_of(ax, plots.ESTIMATOR_STYLES["ekf"][1])

@@ -297,8 +297,9 @@ def plot_trajectories(path, t_ref, xy_ref, estimates: Mapping[str, np.ndarray], 
     if outside:
         handles.append(Line2D([], [], marker="o", linestyle="", markerfacecolor="none",
                               markeredgecolor="0.35", label=f"fix beyond the view, at its edge [{outside}]"))
-    ax.legend(handles=handles, loc="upper left", bbox_to_anchor=(1.02, 1.0), borderaxespad=0.0,
-              frameon=False, fontsize=9)
+    # A figure legend "outside": the layout engine makes room for it (an axes legend placed
+    # beside the axes could run off the figure's right edge).
+    fig.legend(handles=handles, loc="outside center right", frameon=False, fontsize=9)
     ax.set_xlim(x0, x1)
     ax.set_ylim(y0, y1)
     ax.set_aspect("equal", adjustable="box")  # the limits stay exact: edge markers are on the edge
