@@ -337,7 +337,7 @@ def test_time_axes_read_seconds_from_the_start(tmp_path, monkeypatch):
     real_save = plots._save
 
     def save(fig, path, **kw):
-        ax = [a for a in fig.axes if a.get_xlabel()][-1]
+        ax = [a for a in fig.axes if a.get_xlabel().startswith("time")][-1]  # the time axis (not the CDF)
         figures.append((ax.get_xlabel(), ax.get_xlim()))
         return real_save(fig, path, **kw)
 
