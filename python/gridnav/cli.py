@@ -1091,6 +1091,13 @@ def frame_options(p) -> None:
 
 def reader_options(p) -> None:
     """replay's reader options (shared by sweep and tune) and --fail-fast."""
+    log_options(p)
+    p.add_argument("--fail-fast", action="store_true",
+                   help="stop at the first log that fails (default: go on with the others and list the failures)")
+
+
+def log_options(p) -> None:
+    """How a log is read: topics, frames, mountings, CSV mapping (replay, sweep, tune, ratemap)."""
     p.add_argument("--dvl-topic", default=None, help=DVL_TOPIC_HELP)
     p.add_argument("--imu-topic", default=None, help=IMU_TOPIC_HELP)
     p.add_argument("--truth-topic", default=None, help='reference topic ("" for none)')
@@ -1103,13 +1110,11 @@ def reader_options(p) -> None:
     p.add_argument("--body", choices=["flu", "frd"], default=None,
                    help="axis convention of the sensors (bags: default flu; CSV: overrides the mapping)")
     frame_options(p)
-    p.add_argument("--dvl-mounting", default=None, help='e.g. "0,0,180deg" or "quat:0,0,1,0"')
+    p.add_argument("--dvl-mounting", default=None, help='DVL mounting rotation, e.g. "0,0,180deg" or "quat:0,0,1,0"')
     p.add_argument("--imu-mounting", default=None, help=IMU_MOUNTING_HELP)
     p.add_argument("--receive-time", action="store_true", help="use bag receive time instead of header stamps")
     p.add_argument("--csv-mapping", default=None, help="CSV column mapping preset or TOML file")
     p.add_argument("--run", default=None, help="run name in a folder of CSV runs (<run>_dvl.csv ...)")
-    p.add_argument("--fail-fast", action="store_true",
-                   help="stop at the first log that fails (default: go on with the others and list the failures)")
     g = p.add_argument_group("absolute fixes and depth (bags; CSV logs: the mapping's [fixes] and [depth])")
     g.add_argument("--fix-topic", action="append", default=None, metavar="TOPIC",
                    help="position-fix topic (repeatable): sensor_msgs/NavSatFix, geometry_msgs/"
@@ -1274,23 +1279,7 @@ def build_parser() -> argparse.ArgumentParser:
                    help="trajectory the maps are drawn over: the grid-cell estimate (default), the reference, "
                         "or dead reckoning")
     p.add_argument("--no-predicted", action="store_true", help="do not mark the predicted field centres")
-    p.add_argument("--dvl-topic", default=None, help=DVL_TOPIC_HELP)
-    p.add_argument("--imu-topic", default=None, help=IMU_TOPIC_HELP)
-    p.add_argument("--truth-topic", default=None, help='reference topic ("" for none)')
-    p.add_argument("--dvl-frame-id", default=None, metavar="ID",
-                   help="bags: read only the DVL messages with this header.frame_id (two DVLs on one topic)")
-    p.add_argument("--imu-frame-id", default=None, metavar="ID",
-                   help="bags: read only the IMU messages with this header.frame_id (two IMUs on one topic)")
-    p.add_argument("--world", choices=["enu", "ned"], default=None,
-                   help="world frame of IMU orientations (bags: default enu; CSV: overrides the mapping)")
-    p.add_argument("--body", choices=["flu", "frd"], default=None,
-                   help="axis convention of the sensors (bags: default flu; CSV: overrides the mapping)")
-    frame_options(p)
-    p.add_argument("--dvl-mounting", default=None, help='DVL mounting rotation, e.g. "0,0,180deg" or "quat:0,0,1,0"')
-    p.add_argument("--imu-mounting", default=None, help=IMU_MOUNTING_HELP)
-    p.add_argument("--receive-time", action="store_true", help="use bag receive time instead of header stamps")
-    p.add_argument("--csv-mapping", default=None, help="CSV column mapping preset or TOML file")
-    p.add_argument("--run", default=None, help="run name in a folder of CSV runs")
+    log_options(p)
     estimator_options(p)
     p.set_defaults(func=cmd_ratemap)
 
