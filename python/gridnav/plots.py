@@ -249,7 +249,8 @@ def plot_trajectories(path, t_ref, xy_ref, estimates: Mapping[str, np.ndarray], 
     lines = {name: _break_jumps(xy) for name, xy in series.items()}
     paths = list(series.values()) + ([ref] if ref is not None else [])
     (x0, x1), (y0, y1) = _robust_limits(paths)
-    fig = _new_figure(7.5, 6.0)
+    aspect = (y1 - y0) / (x1 - x0)  # in [0.5, 2]: a wide view gets a lower figure
+    fig = _new_figure(7.5, min(6.0, max(4.2, 4.6 * aspect + 1.2)))
     ax = fig.add_subplot()
     outside = 0
     for category in ("withheld", "not used", "accepted", "rejected"):  # the rarer on top
@@ -311,7 +312,7 @@ def plot_trajectories(path, t_ref, xy_ref, estimates: Mapping[str, np.ndarray], 
         # A figure title (centred on the figure, wrapped), not an axes title: the legend to the
         # right of the axes would push an axes title off the figure's left edge.
         fig.suptitle(_wrap(title, 84), fontsize=11)
-    return _save(fig, path)
+    return _save(fig, path, tight=True)  # crops the margin an equal-aspect axes box leaves
 
 
 # --------------------------------------------------------------------------- time series
