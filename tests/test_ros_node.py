@@ -461,15 +461,47 @@ def test_dynamic_message_classes_match_the_real_definitions():
     assert "temperature" in fork.__slots__ and fork._md5sum != a50._md5sum
 
 
-def _launch_node(argv, monkeypatch):
-    """The node entry of gridnav.launch as roslaunch reads it with these arguments."""
+def _launch_config(argv, monkeypatch):
+    """gridnav.launch as roslaunch reads it with these arguments (roslaunch.config.ROSLaunchConfig)."""
     import roslaunch.config
     import roslaunch.xmlloader
     monkeypatch.setenv("ROS_PACKAGE_PATH", str(ROS_NODE))
     config = roslaunch.config.ROSLaunchConfig()
     roslaunch.xmlloader.XmlLoader().load(str(LAUNCH), config, argv=["roslaunch"] + argv, verbose=False)
-    (node,) = config.nodes
+    return config
+
+
+def _launch_node(argv, monkeypatch):
+    """The node entry of gridnav.launch as roslaunch reads it with these arguments."""
+    (node,) = _launch_config(argv, monkeypatch).nodes
     return node
+
+
+def _launch_settings(argv, monkeypatch) -> NodeSettings:
+    """The node's settings from the private parameters gridnav.launch sets with these arguments."""
+    params: dict = {}
+    for name, param in _launch_config(argv, monkeypatch).params.items():
+        if name.startswith("/gridnav/"):
+            *sections, key = name[len("/gridnav/"):].split("/")
+            target = params
+            for section in sections:
+                target = target.setdefault(section, {})
+            target[key] = param.value
+    return NodeSettings.from_params(params)
+
+
+def test_launch_file_arguments_for_fixes_depth_and_datum(monkeypatch):
+    default = _launch_settings([], monkeypatch)
+    assert (default.fix_topics, default.depth_topic, default.datum) == ((), "", ())
+    both = _launch_settings(["fix_topics:=/usbl/pose,/gps/fix", "depth_topic:=/bar30/pressure",
+                             "datum:=47.6062,-122.349"], monkeypatch)
+    assert both.fix_topics == ("/usbl/pose", "/gps/fix")
+    assert both.depth_topic == "/bar30/pressure"
+    assert both.datum == (47.6062, -122.349, 0.0)  # altitude 0 when not given
+    one = _launch_settings(["fix_topics:=/gps/fix", "datum:=[47.6062, -122.349, 12.5]"], monkeypatch)
+    assert one.fix_topics == ("/gps/fix",) and one.datum == (47.6062, -122.349, 12.5)
+    listed = _launch_settings(["fix_topics:=[/usbl/pose, /gps/fix]"], monkeypatch)
+    assert listed.fix_topics == ("/usbl/pose", "/gps/fix")
 
 
 def test_launch_file_respawn_option(monkeypatch):
