@@ -346,6 +346,41 @@ def test_two_frame_ids_on_one_sensor_topic_are_a_warn_naming_both():
     assert monitor.assess(101.0, 99.0)[0] == OK
 
 
+def test_sensor_rate_is_over_a_recent_window():
+    from gridnav_ros.node import OK, RATE_WINDOW_S, SensorMonitor
+    monitor = SensorMonitor("DVL", "/dvl/twist", timeout=2.0)
+    for k in range(100):  # 10 s at 10 Hz, then 10 s at 1 Hz
+        monitor.received(100.0 + 0.1 * k, 50.0 + 0.1 * k, "dvl_link", wall=1000.0 + 0.1 * k)
+    for k in range(1, 11):
+        monitor.received(109.9 + k, 59.9 + k, "dvl_link", wall=1009.9 + k)
+    assert RATE_WINDOW_S < 10.0
+    assert monitor.assess(119.95, 99.0, wall=1019.95) == (OK, "receiving (1.0 Hz)")
+
+
+def test_sensor_stopped_under_a_stopped_clock_is_stalled():
+    """A finished `rosbag play --clock`: ROS time stands still at the last message, the wall
+    clock goes on; "receiving (5.0 Hz)" must not stay."""
+    from gridnav_ros.node import OK, WARN, SensorMonitor
+    monitor = SensorMonitor("DVL", "/dvl/twist", timeout=1.0)
+    for k in range(50):  # 10 s at 5 Hz
+        monitor.received(100.0 + 0.2 * k, 50.0 + 0.2 * k, "dvl_link", wall=1000.0 + 0.2 * k)
+    end, wall_end = 100.0 + 0.2 * 49, 1000.0 + 0.2 * 49
+    assert monitor.assess(end, 99.0, wall=wall_end + 0.1) == (OK, "receiving (5.0 Hz)")
+    assert monitor.assess(end, 99.0, wall=wall_end + 0.9)[0] == OK  # within the timeout
+    level, text = monitor.assess(end, 99.0, wall=wall_end + 3.0)
+    assert level == WARN and text.startswith("stalled: no message on /dvl/twist for 3.0 s (wall clock)")
+    assert "bag paused or finished" in text
+    # A slow playback (ROS time advancing, 0.1x): wall gaps beyond the timeout are not a stall.
+    slow = SensorMonitor("DVL", "/dvl/twist", timeout=1.0)
+    for k in range(10):
+        slow.received(100.0 + 0.2 * k, 50.0 + 0.2 * k, wall=1000.0 + 2.0 * k)
+        slow.assess(100.0 + 0.2 * k + 0.1, 99.0, wall=1000.0 + 2.0 * k + 1.0)
+    assert slow.assess(100.0 + 0.2 * 9 + 0.15, 99.0, wall=1000.0 + 2.0 * 9 + 1.5)[0] == OK
+    # ROS time going on without messages: stalled by ROS time, as before.
+    level, text = monitor.assess(end + 1.5, 99.0, wall=wall_end + 1.5)
+    assert level == WARN and text == "stalled: last message on /dvl/twist 1.5 s ago"
+
+
 def _output(valid=True, dvl_cov=None, **extra):
     return EstimateOutput(
         t=T0 + 1.5, valid=valid, heading=math.pi / 2, v_body=np.array([0.3, -0.1, 0.02]),
@@ -855,11 +890,14 @@ def _play_session(graph: RosGraph, bag: Path, expected: dict, sim_time: bool) ->
     n_out = {n: len(expected[topic][0].t) for n, topic in NODES.items()}
     _play(graph, "play", bag, sim_time)
     graph.wait_until(lambda: all(_grid_counts(out)[n] >= k for n, k in n_out.items()), 20.0, "all outputs")
-    if not sim_time:  # wall time goes on: the sensors are now reported stalled
-        for node in NODES:
-            graph.wait_until(lambda: any(lv == 1 and "stalled" in text
-                                         for _, lv, text in _dvl_status(_records(out), node)),
-                             15.0, f"{node} reporting a stalled DVL")
+    # The bag ended: the sensors are now reported stalled (wall time: by ROS time; sim time:
+    # ROS time stands still at the bag's end, so by the wall clock).
+    for node in NODES:
+        stall = "(bag paused or finished?)" if sim_time else "s ago"
+        graph.wait_until(lambda: any(lv == 1 and text.startswith("stalled") and text.endswith(stall)
+                                     for _, lv, text in _dvl_status(_records(out), node)),
+                         15.0, f"{node} reporting a stalled DVL")
+    if not sim_time:
         graph.wait_until(lambda: echo.poll() is not None, 20.0, "rostopic echo -n 1 /tf to exit")
         png = graph.dir / "sheet.png"
         saver = graph.start("save_png", [sys.executable, SAVE_PNG, "--topic", "/gridnav_a50/activity",

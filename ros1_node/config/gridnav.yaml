@@ -110,8 +110,9 @@ activity_image_encoding: mono8
 diagnostics_rate: 1.0
 # Seconds of ROS time without a message before a sensor is reported: ERROR "absent" (none
 # since start) or WARN "stalled" (none lately), with a log warning every 10 s. The node keeps
-# running. Under use_sim_time a paused or finished `rosbag play --clock` stops ROS time, so
-# nothing is reported stalled then.
+# running. Under use_sim_time a paused or finished `rosbag play --clock` stops ROS time; while
+# it stands still, ages are counted on the wall clock (a finished bag's inputs are stalled).
+# The rate shown for an input is over the last 5 s of ROS time.
 sensor_timeout: 1.0
 # Outgoing queue of each odometry / TF publisher (messages); a slow subscriber loses the
 # oldest beyond this.

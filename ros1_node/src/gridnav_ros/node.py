@@ -45,12 +45,13 @@ Topics (``~`` = the node's namespace, ``/gridnav`` by default):
 """
 from __future__ import annotations
 
+import collections
 import dataclasses
 import math
 import sys
 import threading
 import time
-from typing import Dict, List, Optional
+from typing import Deque, Dict, List, Optional
 
 import diagnostic_updater
 import rospy
@@ -83,10 +84,17 @@ LOG_THROTTLE_S = 10.0
 #: is reset, so the new playback gives the same outputs as the first.  Without sim time such
 #: a message is out of order (rejected and counted by the estimator).
 TIME_JUMP_RESET_S = 1.0
+#: s of ROS time over which an input's diagnostics rate ("receiving (5.0 Hz)") is measured.
+RATE_WINDOW_S = 5.0
 
 
 class SensorMonitor:
-    """Counts and receive times of one input topic, judged against a timeout (ROS time, s)."""
+    """Counts and receive times of one input topic, judged against a timeout (ROS time, s).
+
+    The rate shown is over the last RATE_WINDOW_S s of ROS time (a sensor that slowed down
+    shows its new rate).  An input is stalled when no message came for the timeout: in ROS
+    time, or, while ROS time stands still (use_sim_time with a paused or finished
+    ``rosbag play --clock``), in wall-clock time (time.monotonic)."""
 
     def __init__(self, role: str, topic: str, timeout: float) -> None:
         self.role, self.topic, self.timeout = role, topic, timeout
@@ -97,9 +105,19 @@ class SensorMonitor:
         self.first_receive: Optional[float] = None
         self.last_receive: Optional[float] = None
         self.last_stamp: Optional[float] = None
+        self.last_wall: Optional[float] = None  # time.monotonic() of the last message
         self.frame_ids: Dict[str, int] = {}  # header.frame_id -> messages (DVL and IMU)
+        self._recent: Deque[float] = collections.deque()  # ROS receive times within RATE_WINDOW_S
+        self._clock: Optional[tuple] = None  # (ROS time, wall time it was first seen at)
 
-    def received(self, now: float, stamp: float, frame_id: Optional[str] = None) -> None:
+    def _see_clock(self, now: float, wall: float) -> None:
+        if self._clock is None or now != self._clock[0]:
+            self._clock = (now, wall)
+
+    def received(self, now: float, stamp: float, frame_id: Optional[str] = None,
+                 wall: Optional[float] = None) -> None:
+        """A message stamped stamp arrived at ROS time now (wall: time.monotonic(), default now)."""
+        wall = time.monotonic() if wall is None else wall
         self.count += 1
         if frame_id is not None:
             frame_id = frame_id.lstrip("/")
@@ -108,11 +126,27 @@ class SensorMonitor:
             self.first_receive = now
         self.last_receive = now
         self.last_stamp = stamp
+        self.last_wall = wall
+        self._see_clock(now, wall)
+        self._recent.append(now)
+        while self._recent and self._recent[0] < now - RATE_WINDOW_S:
+            self._recent.popleft()
 
-    def assess(self, now: float, started: Optional[float]) -> "tuple[int, str]":
-        """(diagnostic level, message) at ROS time now; started: ROS time the node began waiting."""
+    def recent_rate(self, now: float) -> float:
+        """Messages per second over the last RATE_WINDOW_S s of ROS time before now (nan: fewer
+        than two messages in that window)."""
+        times = [r for r in self._recent if now - RATE_WINDOW_S <= r <= now]
+        span = times[-1] - times[0] if len(times) > 1 else 0.0
+        return (len(times) - 1) / span if span > 0 else float("nan")
+
+    def assess(self, now: float, started: Optional[float],
+               wall: Optional[float] = None) -> "tuple[int, str]":
+        """(diagnostic level, message) at ROS time now; started: ROS time the node began waiting;
+        wall: time.monotonic() (default: now)."""
+        wall = time.monotonic() if wall is None else wall
         if now <= 0.0 or started is None:
             return WARN, "no ROS time yet (use_sim_time is set and nothing publishes /clock)"
+        self._see_clock(now, wall)
         if self.count == 0 or self.last_receive is None:
             waited = now - started
             if waited > self.timeout:
@@ -121,13 +155,17 @@ class SensorMonitor:
         age = now - self.last_receive
         if age > self.timeout:
             return WARN, f"stalled: last message on {self.topic} {age:.1f} s ago"
+        wall_age = wall - self.last_wall
+        stopped = wall - self._clock[1]  # wall-clock s that ROS time has stood at now
+        if wall_age > self.timeout and stopped > self.timeout:
+            return WARN, (f"stalled: no message on {self.topic} for {wall_age:.1f} s (wall clock); ROS time "
+                          f"has stood at {now:.3f} s for {stopped:.1f} s (bag paused or finished?)")
         if len(self.frame_ids) > 1:  # two sensors on one topic (gridnav.io.sources): the estimate follows neither
             found = ", ".join(f"{f!r} ({n} messages)" for f, n in
                               sorted(self.frame_ids.items(), key=lambda item: -item[1]))
             return WARN, (f"{len(self.frame_ids)} sources on {self.topic}, told apart by header.frame_id: {found}; "
                           "the estimator reads one sensor per topic: publish each on its own topic")
-        span = self.last_receive - self.first_receive
-        rate = (self.count - 1) / span if span > 0 else float("nan")
+        rate = self.recent_rate(now)
         return OK, f"receiving ({rate:.1f} Hz)" if rate == rate else "receiving"
 
     def __repr__(self) -> str:
