@@ -203,6 +203,33 @@ def test_fix_diagnostics_warn_on_systematic_rejection(monkeypatch):
     assert "likely cause" in bad.message and logged
 
 
+def test_fix_rejection_warning_names_the_gate_value():
+    from types import SimpleNamespace
+    from gridnav import FixDecision
+    from gridnav_ros import node as node_module
+    assert node_module.gate_text(3.717) == "gate 3.717 (chi-square, 2 dof, 99.9 %)"
+    assert node_module.gate_text(2.0) == "gate 2 (chi-square, 2 dof, 86.5 %)"
+    assert node_module.gate_text(5.0) == "gate 5 (chi-square, 2 dof, 99.9996 %)"
+    assert node_module.gate_text(1e6) == "gate 1e+06 (chi-square, 2 dof, 100 %)"
+    logged = []
+    settings = NodeSettings.from_params({"fix_topics": ["/usbl/pose"],
+                                         "estimator": {"fix_rejection_threshold": 3.0}})
+    node = node_module.GridnavNode.__new__(node_module.GridnavNode)
+    node.name, node._last_fix, node._fix_tally = "gridnav", {}, {}
+    node.settings = settings
+    node._gate_text = node_module.gate_text(settings.estimator.fix_rejection_threshold)
+    node._log_throttled = lambda key, log, text: logged.append(text)
+    rejected, accepted = int(FixDecision.REJECTED), int(FixDecision.ACCEPTED)
+    node.estimator = SimpleNamespace(stats={}, poll_fixes=lambda: {
+        "t": np.array([12.5]), "source": ["/usbl/pose"],
+        "grid": np.array([rejected]), "ekf": np.array([accepted]), "fusion": np.array([accepted]),
+        "grid_mahalanobis": np.array([5.234]), "ekf_mahalanobis": np.array([1.0]),
+        "fusion_mahalanobis": np.array([1.0])})
+    node._note_fix_decisions()
+    assert logged == ["gridnav: grid rejected a fix on /usbl/pose (Mahalanobis 5.23 > gate 3 "
+                      "(chi-square, 2 dof, 98.9 %))"]
+
+
 @pytest.fixture(scope="module")
 def sim_log():
     return simulate(load_scenario("circle", {"duration_s": 20}), seed=1).shifted(T0)

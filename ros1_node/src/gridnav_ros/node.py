@@ -88,6 +88,18 @@ TIME_JUMP_RESET_S = 1.0
 RATE_WINDOW_S = 5.0
 
 
+def gate_text(gate: float) -> str:
+    """The fix gate as a warning names it: "gate 3.717 (chi-square, 2 dof, 99.9 %)".  A gate
+    of g standard deviations on a 2-D position passes a consistent fix with probability
+    P(chi2_2 <= g^2) = 1 - exp(-g^2 / 2), in % with the fewest decimals (1 to 6) that tell it
+    from 100 % (beyond: "100 %")."""
+    inside = 100.0 - math.exp(-0.5 * gate * gate) * 100.0
+    for decimals in range(1, 7):
+        if round(inside, decimals) < 100.0:
+            return f"gate {gate:.4g} (chi-square, 2 dof, {inside:.{decimals}f} %)"
+    return f"gate {gate:.4g} (chi-square, 2 dof, 100 %)"
+
+
 class SensorMonitor:
     """Counts and receive times of one input topic, judged against a timeout (ROS time, s).
 
@@ -198,6 +210,7 @@ class GridnavNode:
         self.depth_monitor = (SensorMonitor("depth", settings.depth_topic, settings.sensor_timeout)
                               if settings.depth_topic else None)
         self._datum = settings.datum or None
+        self._gate_text = gate_text(settings.estimator.fix_rejection_threshold)
         self._last_fix: Dict[str, tuple] = {}  # topic -> (stamp, grid, ekf, fusion decisions)
         # topic -> {estimator: [accepted, rejected]} since the start (systematic rejection)
         self._fix_tally: Dict[str, Dict[str, list]] = {}
@@ -522,7 +535,7 @@ class GridnavNode:
                 elif decisions[key] == FixDecision.REJECTED:
                     self._log_throttled(f"reject_{key}", rospy.logwarn,
                                         f"{self.name}: {label} rejected a fix on {topic} (Mahalanobis "
-                                        f"{records[key + '_mahalanobis'][i]:.1f} > the gate)")
+                                        f"{records[key + '_mahalanobis'][i]:.2f} > {self._gate_text})")
 
     def _track_waiting(self, produced: bool, now: float) -> None:
         """Keep _waiting_since: the ROS time since which DVL samples wait for heading and no
