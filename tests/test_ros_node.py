@@ -496,12 +496,26 @@ def test_activity_image_of_several_modules_puts_them_side_by_side():
     sheets = [est.activity_grid(m) for m in range(est.module_count)]
     assert len(sheets) == 3 and not np.allclose(sheets[0], sheets[1])
     mono = outputs.activity_image(sheets, T0, "mono8")
-    assert (mono.height, mono.width, mono.step) == (16, 60, 60)
-    pixels = np.frombuffer(mono.data, dtype=np.uint8).reshape(16, 60)
+    # A one-pixel separator column between modules: width 3 * 20 + 2.
+    assert (mono.height, mono.width, mono.step) == (16, 62, 62)
+    pixels = np.frombuffer(mono.data, dtype=np.uint8).reshape(16, 62)
     for m, a in enumerate(sheets):  # each module scaled to its own peak
-        np.testing.assert_array_equal(pixels[:, 20 * m:20 * (m + 1)], np.rint(a / a.max() * 255.0))
+        np.testing.assert_array_equal(pixels[:, 21 * m:21 * m + 20], np.rint(a / a.max() * 255.0))
+    assert (pixels[:, [20, 41]] == 255).all()
     raw = outputs.activity_image(sheets, T0, "32FC1")
-    np.testing.assert_allclose(np.frombuffer(raw.data, dtype="<f4").reshape(16, 60), np.hstack(sheets), rtol=1e-6)
+    assert (raw.width, raw.step) == (62, 248)
+    values = np.frombuffer(raw.data, dtype="<f4").reshape(16, 62)
+    for m, a in enumerate(sheets):
+        np.testing.assert_allclose(values[:, 21 * m:21 * m + 20], a, rtol=1e-6)
+    assert (values[:, [20, 41]] == outputs.SEPARATOR_32FC1).all() and outputs.SEPARATOR_32FC1 < 0
+    # save_activity_png.py draws the 32FC1 separators white, as mono8 has them.
+    import importlib.util
+    spec = importlib.util.spec_from_file_location("save_activity_png", SAVE_PNG)
+    saver = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(saver)
+    saved = saver.sheet_pixels(raw)
+    assert saved.shape == (16, 62) and (saved[:, [20, 41]] == 255).all()
+    assert saved[:, :20].max() > 200 and saved[:, :20].min() < 50  # one peak over all modules
 
 
 def test_dynamic_message_classes_match_the_real_definitions():

@@ -93,8 +93,10 @@ tf_source: grid
 # Odometry is published once per processed DVL sample (the DVL rate, like `gridnav replay`);
 # there is no rate to set for it. Outputs a late fix revised are not published again.
 # Network activity image ~activity (sensor_msgs/Image, height ny, width nx, row iy, column
-# ix; with M grid modules width M * nx, the modules side by side in the order of estimator/modules
-# (the finest first for an integer);
+# ix; with M grid modules width M * nx + M - 1, the modules side by side in the order of
+# estimator/modules (the finest first for an integer), module m in columns m * (nx + 1) to
+# m * (nx + 1) + nx - 1, with a one-pixel separator column between modules (255 in mono8,
+# -1.0 in 32FC1);
 # header.frame_id "gridnav_sheet", a fixed name, not a tf frame): rate in Hz (wall clock;
 # 0 = off; published only while someone subscribes).
 activity_image_rate: 2.0

@@ -8,8 +8,9 @@ Subscribes to TOPIC (default /gridnav/activity; the node publishes it only while
 subscribes, at its ~activity_image_rate) and writes the next N images it receives:
 FILE.png for N = 1, else FILE_000.png, FILE_001.png, ... (N = 0: until Ctrl-C).
 Each image is the ny x nx network sheet, image row iy, column ix, as 8-bit grey: mono8 as
-published, 32FC1 scaled so that its peak is 255 (as the node's mono8). --scale K enlarges
-each cell to K x K pixels (nearest neighbour) so the bump is visible in an image viewer.
+published, 32FC1 scaled so that its peak is 255 (as the node's mono8; the separator columns
+between module sheets white, as in mono8). --scale K enlarges each cell to K x K pixels
+(nearest neighbour) so the bump is visible in an image viewer.
 Prints one line per file written. Needs a running master; --help does not.
 Exit status: 0 when all N images were written, 1 when --timeout s (wall clock) passed first
 or the images cannot be read, 2 for bad arguments.
@@ -38,7 +39,9 @@ def sheet_pixels(msg) -> np.ndarray:
         peak = float(np.max(a)) if a.size else 0.0
         if not (peak > 0 and np.isfinite(peak)):
             return np.zeros((h, w), dtype=np.uint8)
-        return np.clip(np.rint(a / peak * 255.0), 0, 255).astype(np.uint8)
+        pixels = np.clip(np.rint(a / peak * 255.0), 0, 255).astype(np.uint8)
+        pixels[a < 0] = 255  # the node's separator columns between module sheets (-1.0), white as in mono8
+        return pixels
     raise ValueError(f"encoding {msg.encoding!r} is not supported (mono8 or 32FC1)")
 
 

@@ -38,7 +38,8 @@ Topics (``~`` = the node's namespace, ``/gridnav`` by default):
   the publisher), ``~depth_topic`` (FluidPressure, Float64 or a pose's z), ``~initial_pose_topic``.
 - out: ``~grid/odom``, ``~ekf/odom`` and ``~fusion/odom`` (nav_msgs/Odometry; z from depth in
   each), ``/tf`` (tf2_msgs/TFMessage, when ``~publish_tf``), ``~activity`` (sensor_msgs/Image;
-  several grid modules side by side), ``/diagnostics`` (diagnostic_msgs/DiagnosticArray,
+  several grid modules side by side, a one-pixel separator column between them),
+  ``/diagnostics`` (diagnostic_msgs/DiagnosticArray,
   statuses ``<node name>: DVL input``, ``...: IMU input``, ``...: estimator`` and, when
   configured, ``...: fix input`` and ``...: depth input``; the node name without its leading
   ``/`` as diagnostic_updater names them).

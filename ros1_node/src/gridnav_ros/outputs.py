@@ -147,19 +147,32 @@ def transform(odom: Odometry) -> TransformStamped:
     return tf
 
 
+#: Value of the one-pixel separator column between module sheets: white in mono8, and in
+#: 32FC1 a value no activity takes (activity is >= 0).
+SEPARATOR_MONO8 = 1.0  # before the 0..1 -> 0..255 scaling
+SEPARATOR_32FC1 = -1.0
+
+
 def activity_image(activity, t: float, encoding: str) -> Image:
     """sensor_msgs/Image of the network activity: one (ny, nx) sheet (image row iy, column ix),
-    or a list of M module sheets side by side (height ny, width M * nx; module m in columns
-    m * nx to (m + 1) * nx - 1, in the order of the estimator's modules).
+    or a list of M module sheets side by side with a one-pixel separator column between them
+    (height ny, width M * nx + M - 1; module m in columns m * (nx + 1) to m * (nx + 1) + nx - 1,
+    in the order of the estimator's modules; the separators are 255 in mono8, -1.0 in 32FC1).
 
     "mono8": each sheet scaled so its maximum is 255 (all zero if a sheet is silent);
     "32FC1": the activity itself (non-negative, each sheet sums to 1), little-endian float32.
     """
+    if encoding not in ("mono8", "32FC1"):
+        raise ValueError(f"encoding must be 'mono8' or '32FC1', got {encoding!r}")
     sheets = [np.asarray(activity, dtype=float)] if not isinstance(activity, (list, tuple)) \
         else [np.asarray(a, dtype=float) for a in activity]
     if encoding == "mono8":
         sheets = [_peak_scaled(a) for a in sheets]
-    a = np.concatenate(sheets, axis=1)
+    separator = np.full((sheets[0].shape[0], 1), SEPARATOR_MONO8 if encoding == "mono8" else SEPARATOR_32FC1)
+    columns = [sheets[0]]
+    for sheet in sheets[1:]:
+        columns += [separator, sheet]
+    a = np.concatenate(columns, axis=1)
     ny, nx = a.shape
     img = Image()
     img.header.stamp = ros_time(t) if t > 0 else rospy.Time(0)
@@ -170,11 +183,9 @@ def activity_image(activity, t: float, encoding: str) -> Image:
     if encoding == "mono8":
         img.data = np.clip(np.rint(a * 255.0), 0, 255).astype(np.uint8).tobytes()
         img.step = nx
-    elif encoding == "32FC1":
+    else:  # 32FC1
         img.data = a.astype("<f4").tobytes()
         img.step = 4 * nx
-    else:
-        raise ValueError(f"encoding must be 'mono8' or '32FC1', got {encoding!r}")
     return img
 
 
