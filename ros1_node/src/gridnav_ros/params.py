@@ -201,7 +201,8 @@ class NodeSettings:
     odom_frame -> base_link_frame from tf_source ("grid" | "ekf"). activity_image_rate (Hz,
     wall clock, 0 = off) and activity_image_encoding ("mono8" | "32FC1"). diagnostics_rate
     (Hz, wall clock). sensor_timeout (s of ROS time without a message before a sensor is
-    reported stalled / absent). publisher_queue_size: rospy queue of each output publisher.
+    reported stalled / absent; of wall-clock time while ROS time stands still).
+    publisher_queue_size: rospy queue of each output publisher.
     frames: the sensors' conventions and mountings. estimator: the estimator's parameters.
     """
 
