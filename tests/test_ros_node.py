@@ -1243,8 +1243,11 @@ def test_node_with_fixes_and_depth_matches_offline_replay_and_takes_an_initial_p
     modules = _estimator_values(records, "gridnav_modules")
     assert float(modules["phase_residual"]) < CONFIG.phase_tolerance
     image = [r["msg"] for r in records if r["topic"] == "/gridnav_modules/activity"][-1]
-    assert (image["height"], image["width"]) == (30, 90)  # three 30 x 30 modules side by side
-    sheets = np.frombuffer(bytes(image["data"]), dtype="<f4").reshape(30, 3, 30)
+    # three 30 x 30 modules side by side, a one-pixel separator column (-1.0) between them
+    assert (image["height"], image["width"]) == (30, 92)
+    pixels = np.frombuffer(bytes(image["data"]), dtype="<f4").reshape(30, 92)
+    assert (pixels[:, [30, 61]] == outputs.SEPARATOR_32FC1).all()
+    sheets = np.stack([pixels[:, 31 * m:31 * m + 30] for m in range(3)], axis=1)
     np.testing.assert_allclose(sheets.sum(axis=(0, 2)), 1.0, rtol=1e-5)
 
     # An initial pose (rviz's 2D Pose Estimate) restarts gridnav_fixes there; the circle bag then
