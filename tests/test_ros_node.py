@@ -203,6 +203,33 @@ def test_fix_diagnostics_warn_on_systematic_rejection(monkeypatch):
     assert "likely cause" in bad.message and logged
 
 
+def test_fix_rejection_warning_names_the_gate_value():
+    from types import SimpleNamespace
+    from gridnav import FixDecision
+    from gridnav_ros import node as node_module
+    assert node_module.gate_text(3.717) == "gate 3.717 (chi-square, 2 dof, 99.9 %)"
+    assert node_module.gate_text(2.0) == "gate 2 (chi-square, 2 dof, 86.5 %)"
+    assert node_module.gate_text(5.0) == "gate 5 (chi-square, 2 dof, 99.9996 %)"
+    assert node_module.gate_text(1e6) == "gate 1e+06 (chi-square, 2 dof, 100 %)"
+    logged = []
+    settings = NodeSettings.from_params({"fix_topics": ["/usbl/pose"],
+                                         "estimator": {"fix_rejection_threshold": 3.0}})
+    node = node_module.GridnavNode.__new__(node_module.GridnavNode)
+    node.name, node._last_fix, node._fix_tally = "gridnav", {}, {}
+    node.settings = settings
+    node._gate_text = node_module.gate_text(settings.estimator.fix_rejection_threshold)
+    node._log_throttled = lambda key, log, text: logged.append(text)
+    rejected, accepted = int(FixDecision.REJECTED), int(FixDecision.ACCEPTED)
+    node.estimator = SimpleNamespace(stats={}, poll_fixes=lambda: {
+        "t": np.array([12.5]), "source": ["/usbl/pose"],
+        "grid": np.array([rejected]), "ekf": np.array([accepted]), "fusion": np.array([accepted]),
+        "grid_mahalanobis": np.array([5.234]), "ekf_mahalanobis": np.array([1.0]),
+        "fusion_mahalanobis": np.array([1.0])})
+    node._note_fix_decisions()
+    assert logged == ["gridnav: grid rejected a fix on /usbl/pose (Mahalanobis 5.23 > gate 3 "
+                      "(chi-square, 2 dof, 98.9 %))"]
+
+
 @pytest.fixture(scope="module")
 def sim_log():
     return simulate(load_scenario("circle", {"duration_s": 20}), seed=1).shifted(T0)
@@ -346,6 +373,41 @@ def test_two_frame_ids_on_one_sensor_topic_are_a_warn_naming_both():
     assert monitor.assess(101.0, 99.0)[0] == OK
 
 
+def test_sensor_rate_is_over_a_recent_window():
+    from gridnav_ros.node import OK, RATE_WINDOW_S, SensorMonitor
+    monitor = SensorMonitor("DVL", "/dvl/twist", timeout=2.0)
+    for k in range(100):  # 10 s at 10 Hz, then 10 s at 1 Hz
+        monitor.received(100.0 + 0.1 * k, 50.0 + 0.1 * k, "dvl_link", wall=1000.0 + 0.1 * k)
+    for k in range(1, 11):
+        monitor.received(109.9 + k, 59.9 + k, "dvl_link", wall=1009.9 + k)
+    assert RATE_WINDOW_S < 10.0
+    assert monitor.assess(119.95, 99.0, wall=1019.95) == (OK, "receiving (1.0 Hz)")
+
+
+def test_sensor_stopped_under_a_stopped_clock_is_stalled():
+    """A finished `rosbag play --clock`: ROS time stands still at the last message, the wall
+    clock goes on; "receiving (5.0 Hz)" must not stay."""
+    from gridnav_ros.node import OK, WARN, SensorMonitor
+    monitor = SensorMonitor("DVL", "/dvl/twist", timeout=1.0)
+    for k in range(50):  # 10 s at 5 Hz
+        monitor.received(100.0 + 0.2 * k, 50.0 + 0.2 * k, "dvl_link", wall=1000.0 + 0.2 * k)
+    end, wall_end = 100.0 + 0.2 * 49, 1000.0 + 0.2 * 49
+    assert monitor.assess(end, 99.0, wall=wall_end + 0.1) == (OK, "receiving (5.0 Hz)")
+    assert monitor.assess(end, 99.0, wall=wall_end + 0.9)[0] == OK  # within the timeout
+    level, text = monitor.assess(end, 99.0, wall=wall_end + 3.0)
+    assert level == WARN and text.startswith("stalled: no message on /dvl/twist for 3.0 s (wall clock)")
+    assert "bag paused or finished" in text
+    # A slow playback (ROS time advancing, 0.1x): wall gaps beyond the timeout are not a stall.
+    slow = SensorMonitor("DVL", "/dvl/twist", timeout=1.0)
+    for k in range(10):
+        slow.received(100.0 + 0.2 * k, 50.0 + 0.2 * k, wall=1000.0 + 2.0 * k)
+        slow.assess(100.0 + 0.2 * k + 0.1, 99.0, wall=1000.0 + 2.0 * k + 1.0)
+    assert slow.assess(100.0 + 0.2 * 9 + 0.15, 99.0, wall=1000.0 + 2.0 * 9 + 1.5)[0] == OK
+    # ROS time going on without messages: stalled by ROS time, as before.
+    level, text = monitor.assess(end + 1.5, 99.0, wall=wall_end + 1.5)
+    assert level == WARN and text == "stalled: last message on /dvl/twist 1.5 s ago"
+
+
 def _output(valid=True, dvl_cov=None, **extra):
     return EstimateOutput(
         t=T0 + 1.5, valid=valid, heading=math.pi / 2, v_body=np.array([0.3, -0.1, 0.02]),
@@ -434,12 +496,26 @@ def test_activity_image_of_several_modules_puts_them_side_by_side():
     sheets = [est.activity_grid(m) for m in range(est.module_count)]
     assert len(sheets) == 3 and not np.allclose(sheets[0], sheets[1])
     mono = outputs.activity_image(sheets, T0, "mono8")
-    assert (mono.height, mono.width, mono.step) == (16, 60, 60)
-    pixels = np.frombuffer(mono.data, dtype=np.uint8).reshape(16, 60)
+    # A one-pixel separator column between modules: width 3 * 20 + 2.
+    assert (mono.height, mono.width, mono.step) == (16, 62, 62)
+    pixels = np.frombuffer(mono.data, dtype=np.uint8).reshape(16, 62)
     for m, a in enumerate(sheets):  # each module scaled to its own peak
-        np.testing.assert_array_equal(pixels[:, 20 * m:20 * (m + 1)], np.rint(a / a.max() * 255.0))
+        np.testing.assert_array_equal(pixels[:, 21 * m:21 * m + 20], np.rint(a / a.max() * 255.0))
+    assert (pixels[:, [20, 41]] == 255).all()
     raw = outputs.activity_image(sheets, T0, "32FC1")
-    np.testing.assert_allclose(np.frombuffer(raw.data, dtype="<f4").reshape(16, 60), np.hstack(sheets), rtol=1e-6)
+    assert (raw.width, raw.step) == (62, 248)
+    values = np.frombuffer(raw.data, dtype="<f4").reshape(16, 62)
+    for m, a in enumerate(sheets):
+        np.testing.assert_allclose(values[:, 21 * m:21 * m + 20], a, rtol=1e-6)
+    assert (values[:, [20, 41]] == outputs.SEPARATOR_32FC1).all() and outputs.SEPARATOR_32FC1 < 0
+    # save_activity_png.py draws the 32FC1 separators white, as mono8 has them.
+    import importlib.util
+    spec = importlib.util.spec_from_file_location("save_activity_png", SAVE_PNG)
+    saver = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(saver)
+    saved = saver.sheet_pixels(raw)
+    assert saved.shape == (16, 62) and (saved[:, [20, 41]] == 255).all()
+    assert saved[:, :20].max() > 200 and saved[:, :20].min() < 50  # one peak over all modules
 
 
 def test_dynamic_message_classes_match_the_real_definitions():
@@ -461,15 +537,47 @@ def test_dynamic_message_classes_match_the_real_definitions():
     assert "temperature" in fork.__slots__ and fork._md5sum != a50._md5sum
 
 
-def _launch_node(argv, monkeypatch):
-    """The node entry of gridnav.launch as roslaunch reads it with these arguments."""
+def _launch_config(argv, monkeypatch):
+    """gridnav.launch as roslaunch reads it with these arguments (roslaunch.config.ROSLaunchConfig)."""
     import roslaunch.config
     import roslaunch.xmlloader
     monkeypatch.setenv("ROS_PACKAGE_PATH", str(ROS_NODE))
     config = roslaunch.config.ROSLaunchConfig()
     roslaunch.xmlloader.XmlLoader().load(str(LAUNCH), config, argv=["roslaunch"] + argv, verbose=False)
-    (node,) = config.nodes
+    return config
+
+
+def _launch_node(argv, monkeypatch):
+    """The node entry of gridnav.launch as roslaunch reads it with these arguments."""
+    (node,) = _launch_config(argv, monkeypatch).nodes
     return node
+
+
+def _launch_settings(argv, monkeypatch) -> NodeSettings:
+    """The node's settings from the private parameters gridnav.launch sets with these arguments."""
+    params: dict = {}
+    for name, param in _launch_config(argv, monkeypatch).params.items():
+        if name.startswith("/gridnav/"):
+            *sections, key = name[len("/gridnav/"):].split("/")
+            target = params
+            for section in sections:
+                target = target.setdefault(section, {})
+            target[key] = param.value
+    return NodeSettings.from_params(params)
+
+
+def test_launch_file_arguments_for_fixes_depth_and_datum(monkeypatch):
+    default = _launch_settings([], monkeypatch)
+    assert (default.fix_topics, default.depth_topic, default.datum) == ((), "", ())
+    both = _launch_settings(["fix_topics:=/usbl/pose,/gps/fix", "depth_topic:=/bar30/pressure",
+                             "datum:=47.6062,-122.349"], monkeypatch)
+    assert both.fix_topics == ("/usbl/pose", "/gps/fix")
+    assert both.depth_topic == "/bar30/pressure"
+    assert both.datum == (47.6062, -122.349, 0.0)  # altitude 0 when not given
+    one = _launch_settings(["fix_topics:=/gps/fix", "datum:=[47.6062, -122.349, 12.5]"], monkeypatch)
+    assert one.fix_topics == ("/gps/fix",) and one.datum == (47.6062, -122.349, 12.5)
+    listed = _launch_settings(["fix_topics:=[/usbl/pose, /gps/fix]"], monkeypatch)
+    assert listed.fix_topics == ("/usbl/pose", "/gps/fix")
 
 
 def test_launch_file_respawn_option(monkeypatch):
@@ -823,11 +931,14 @@ def _play_session(graph: RosGraph, bag: Path, expected: dict, sim_time: bool) ->
     n_out = {n: len(expected[topic][0].t) for n, topic in NODES.items()}
     _play(graph, "play", bag, sim_time)
     graph.wait_until(lambda: all(_grid_counts(out)[n] >= k for n, k in n_out.items()), 20.0, "all outputs")
-    if not sim_time:  # wall time goes on: the sensors are now reported stalled
-        for node in NODES:
-            graph.wait_until(lambda: any(lv == 1 and "stalled" in text
-                                         for _, lv, text in _dvl_status(_records(out), node)),
-                             15.0, f"{node} reporting a stalled DVL")
+    # The bag ended: the sensors are now reported stalled (wall time: by ROS time; sim time:
+    # ROS time stands still at the bag's end, so by the wall clock).
+    for node in NODES:
+        stall = "(bag paused or finished?)" if sim_time else "s ago"
+        graph.wait_until(lambda: any(lv == 1 and text.startswith("stalled") and text.endswith(stall)
+                                     for _, lv, text in _dvl_status(_records(out), node)),
+                         15.0, f"{node} reporting a stalled DVL")
+    if not sim_time:
         graph.wait_until(lambda: echo.poll() is not None, 20.0, "rostopic echo -n 1 /tf to exit")
         png = graph.dir / "sheet.png"
         saver = graph.start("save_png", [sys.executable, SAVE_PNG, "--topic", "/gridnav_a50/activity",
@@ -1132,8 +1243,11 @@ def test_node_with_fixes_and_depth_matches_offline_replay_and_takes_an_initial_p
     modules = _estimator_values(records, "gridnav_modules")
     assert float(modules["phase_residual"]) < CONFIG.phase_tolerance
     image = [r["msg"] for r in records if r["topic"] == "/gridnav_modules/activity"][-1]
-    assert (image["height"], image["width"]) == (30, 90)  # three 30 x 30 modules side by side
-    sheets = np.frombuffer(bytes(image["data"]), dtype="<f4").reshape(30, 3, 30)
+    # three 30 x 30 modules side by side, a one-pixel separator column (-1.0) between them
+    assert (image["height"], image["width"]) == (30, 92)
+    pixels = np.frombuffer(bytes(image["data"]), dtype="<f4").reshape(30, 92)
+    assert (pixels[:, [30, 61]] == outputs.SEPARATOR_32FC1).all()
+    sheets = np.stack([pixels[:, 31 * m:31 * m + 30] for m in range(3)], axis=1)
     np.testing.assert_allclose(sheets.sum(axis=(0, 2)), 1.0, rtol=1e-5)
 
     # An initial pose (rviz's 2D Pose Estimate) restarts gridnav_fixes there; the circle bag then

@@ -93,8 +93,10 @@ tf_source: grid
 # Odometry is published once per processed DVL sample (the DVL rate, like `gridnav replay`);
 # there is no rate to set for it. Outputs a late fix revised are not published again.
 # Network activity image ~activity (sensor_msgs/Image, height ny, width nx, row iy, column
-# ix; with M grid modules width M * nx, the modules side by side in the order of estimator/modules
-# (the finest first for an integer);
+# ix; with M grid modules width M * nx + M - 1, the modules side by side in the order of
+# estimator/modules (the finest first for an integer), module m in columns m * (nx + 1) to
+# m * (nx + 1) + nx - 1, with a one-pixel separator column between modules (255 in mono8,
+# -1.0 in 32FC1);
 # header.frame_id "gridnav_sheet", a fixed name, not a tf frame): rate in Hz (wall clock;
 # 0 = off; published only while someone subscribes).
 activity_image_rate: 2.0
@@ -110,8 +112,9 @@ activity_image_encoding: mono8
 diagnostics_rate: 1.0
 # Seconds of ROS time without a message before a sensor is reported: ERROR "absent" (none
 # since start) or WARN "stalled" (none lately), with a log warning every 10 s. The node keeps
-# running. Under use_sim_time a paused or finished `rosbag play --clock` stops ROS time, so
-# nothing is reported stalled then.
+# running. Under use_sim_time a paused or finished `rosbag play --clock` stops ROS time; while
+# it stands still, ages are counted on the wall clock (a finished bag's inputs are stalled).
+# The rate shown for an input is over the last 5 s of ROS time.
 sensor_timeout: 1.0
 # Outgoing queue of each odometry / TF publisher (messages); a slow subscriber loses the
 # oldest beyond this.
