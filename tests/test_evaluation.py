@@ -2,7 +2,6 @@
 error distribution (median, p95, within 1/2/5 m), reference outliers left out of max, and the
 innovation statistics per source."""
 import csv
-import dataclasses
 import json
 
 import numpy as np
@@ -14,26 +13,13 @@ from gridnav import metrics as gm
 from gridnav.data import PositionFixes
 from gridnav.experiment import evaluate
 from gridnav.io import write_bag
-from gridnav.sim import load_scenario, simulate
 
-SHORT = {"path.lanes": 2, "path.lane_length_m": 20.0, "dive.surface_start_s": 10.0, "dive.surface_end_s": 10.0}
 
 
 def fixes_at(t, source):
     k = len(t)
     return PositionFixes(t=np.asarray(t, float), xyz=np.c_[np.arange(k), np.zeros(k), np.full(k, np.nan)],
                          cov=np.broadcast_to(np.eye(3), (k, 3, 3)), source=list(source))
-
-
-@pytest.fixture(scope="module")
-def survey():
-    """survey_usbl cut to two 20 m lanes (about 3 minutes): GPS at the surface, USBL at 1 Hz, depth."""
-    return simulate(load_scenario("survey_usbl", SHORT), seed=2)
-
-
-@pytest.fixture(scope="module")
-def no_truth(survey):
-    return dataclasses.replace(survey, truth=None, report=dict(survey.report))
 
 
 # --- which fixes are fed --------------------------------------------------------------------------

@@ -24,21 +24,8 @@ from gridnav.experiment import config_differences, evaluate
 from gridnav.io import write_bag
 from gridnav.io.tum import read_tum
 from gridnav.pipeline import EstimatorConfig
-from gridnav.sim import load_scenario, simulate
 
-SHORT = {"path.lanes": 2, "path.lane_length_m": 20.0, "dive.surface_start_s": 10.0, "dive.surface_end_s": 10.0}
 FAST = EstimatorConfig(settle_steps=50)
-
-
-@pytest.fixture(scope="module")
-def survey():
-    """survey_usbl cut to two 20 m lanes (about 3 minutes): GPS at the surface, USBL at 1 Hz, depth."""
-    return simulate(load_scenario("survey_usbl", SHORT), seed=2)
-
-
-@pytest.fixture(scope="module")
-def no_truth(survey):
-    return dataclasses.replace(survey, truth=None, report=dict(survey.report))
 
 
 # --- the RTS pass -----------------------------------------------------------------------------------
